@@ -388,7 +388,7 @@ def assemble(c: CurveSet, q: Params, fields: Mapping[str, Any]) -> MuscleState:
             activation=activation, normalized_fiber_length=lt, normalized_fiber_velocity=vt,
             fiber_length=fiber_length, fiber_velocity=fiber_velocity, active_force_length=f_l,
             force_velocity=f_v, max_isometric_force=q.fmax, optimal_fiber_length=q.l0,
-            max_fiber_velocity=q.vmax, muscles=muscles,
+            max_fiber_velocity=q.vmax, muscles=muscles, passive_force_length=f_pe,
         )
     ).total
     all_flags = {k: np.zeros(shape, dtype=bool) for k in _FLAG_FIELDS}

@@ -35,9 +35,11 @@ def test_registry_and_lookup():
     assert model.name == "luo2022" and isinstance(model, E.MetabolicModel)
     assert E.get_metabolic_model() is model
     assert E.get_metabolic_model(model) is model
-    assert set(E.METABOLIC_MODELS) == {"luo2022"}
-    with pytest.raises(ParameterError, match="umberger"):
-        E.get_metabolic_model("umberger2010")
+    # issue 14 added Umberger 2010 and Bhargava 2004 (this assertion named only luo2022 before)
+    assert set(E.METABOLIC_MODELS) == {"luo2022", "umberger2010", "bhargava2004"}
+    assert E.get_metabolic_model("umberger2010").name == "umberger2010"
+    with pytest.raises(ParameterError, match="umberger2003"):
+        E.get_metabolic_model("umberger2003")
     with pytest.raises(ParameterError, match="power"):
         E.get_metabolic_model(object())
 
@@ -136,3 +138,156 @@ def test_a_new_metabolic_model_is_one_class(muscles, monkeypatch):
     # by name: the registry entry of energy.METABOLIC_MODELS
     monkeypatch.setattr(E, "METABOLIC_MODELS", MappingProxyType({**E.METABOLIC_MODELS, "heat_and_work": model}))
     assert E.get_metabolic_model("heat_and_work") is model
+
+
+# --------------------------------------------------------------------------------------------
+# Umberger 2010 and Bhargava 2004 (issue 14; OpenSim 4.6's probes, docs/energy.md)
+# --------------------------------------------------------------------------------------------
+def _state(muscles, *, a, u=None, lt=1.0, v=0.0, f_l=1.0, f_v=1.0, f_pe=0.0):
+    """Inputs (M, N) with fiber length lt l0 and fiber velocity v [l0/s, lengthening +]."""
+    shape = np.broadcast_shapes(np.shape(a), np.shape(v), np.shape(lt), (4, 1))
+    b = lambda x: np.broadcast_to(np.asarray(x, dtype=float), shape)  # noqa: E731
+    l0 = muscles.optimal_fiber_length[:, None]
+    return E.MetabolicInputs.from_fiber(
+        activation=b(a), fiber_length=b(lt) * l0, fiber_velocity=b(v) * l0, active_force_length=b(f_l),
+        force_velocity=b(f_v), muscles=muscles, passive_force_length=b(f_pe),
+        excitation=None if u is None else b(u))
+
+
+def _st(muscles):
+    return np.array([E.SLOW_TWITCH_FRACTIONS[n] for n in muscles.names])[:, None]
+
+
+def test_muscle_mass_is_density_times_volume(muscles):
+    """m = F_max/σ ρ l0; with the model's own σ (F_max = σ PCSA) that is ρ PCSA l0."""
+    x = _state(muscles, a=1.0)
+    pcsa = np.array([m.pcsa for m in luo2022_subject().muscles])
+    for model in (E.Umberger2010Metabolic(), E.Bhargava2004Metabolic()):
+        np.testing.assert_allclose(model.muscle_mass(x)[:, 0], 1059.7 * pcsa * muscles.optimal_fiber_length, rtol=1e-12)
+    opensim = E.Umberger2010Metabolic(specific_tension=0.25e6)
+    np.testing.assert_allclose(opensim.muscle_mass(x) / E.Umberger2010Metabolic().muscle_mass(x), 61.0 / 25.0)
+
+
+def test_slow_twitch_fractions_are_cited_values():
+    assert E.SLOW_TWITCH_FRACTIONS["rectus_femoris"] == 0.3865  # Uchida et al. 2016
+    assert E.SLOW_TWITCH_FRACTIONS["gluteus_maximus"] == 0.55
+    # hamstrings: between its parts (0.425 ... 0.5425), F_max-weighted
+    assert 0.425 < E.SLOW_TWITCH_FRACTIONS["hamstrings"] < 0.5425
+    with pytest.raises(ParameterError):
+        E.Umberger2010Metabolic(slow_twitch={"iliopsoas": 1.5})
+
+
+def test_umberger_isometric_activation_maintenance(muscles):
+    """Isometric at l0, a = u: A = a, recruited slow fraction r' (= r at u = 1), 1.5 A^0.6 (128 (1 − r') + 25)."""
+    model = E.Umberger2010Metabolic()
+    st = _st(muscles)
+    for a in (1.0, 0.4):
+        x = _state(muscles, a=a)
+        p = model.power(x)
+        mass = model.muscle_mass(x)
+        us, uf = st * np.sin(np.pi * a / 2), (1 - st) * (1 - np.cos(np.pi * a / 2))
+        r = us / (us + uf)
+        np.testing.assert_allclose(p.terms["activation_maintenance"] / mass, 1.5 * a ** 0.6 * (128 * (1 - r) + 25), rtol=1e-12)
+        np.testing.assert_allclose(p.terms["shortening_lengthening"], 0.0, atol=1e-12)
+        np.testing.assert_allclose(p.terms["mechanical_work"], 0.0, atol=1e-12)
+    # without recruitment the slow fraction is the table's
+    p = E.Umberger2010Metabolic(recruitment=False).power(_state(muscles, a=0.4))
+    np.testing.assert_allclose(p.terms["activation_maintenance"] / model.muscle_mass(x),
+                               1.5 * 0.4 ** 0.6 * (128 * (1 - st) + 25), rtol=1e-12)
+
+
+def test_umberger_excitation_above_activation_sets_a(muscles):
+    """A = u when u > a, (u + a)/2 otherwise (no recruitment, isometric)."""
+    model = E.Umberger2010Metabolic(recruitment=False)
+    mass = model.muscle_mass(_state(muscles, a=0.3))
+    h = 1.5 * (128 * (1 - _st(muscles)) + 25)
+    up = model.power(_state(muscles, a=0.3, u=0.8)).terms["activation_maintenance"] / mass
+    down = model.power(_state(muscles, a=0.8, u=0.3)).terms["activation_maintenance"] / mass
+    np.testing.assert_allclose(up, h * 0.8 ** 0.6, rtol=1e-12)
+    np.testing.assert_allclose(down, h * 0.55 ** 0.6, rtol=1e-12)
+
+
+def test_umberger_shortening_and_lengthening_heat(muscles):
+    """Shortening: 1.5 A² [min(−α_ST ṽ, 100) r − α_FT ṽ (1 − r)]; lengthening 1.5 A 4 α_ST ṽ (2010)."""
+    model = E.Umberger2010Metabolic(recruitment=False, forbid_negative_total=False, minimum_heat=False)
+    st, vmax, a = _st(muscles), 10.0, 0.6
+    mass = model.muscle_mass(_state(muscles, a=a))
+    a_st, a_ft = 100 / (vmax / 2.5), 153 / vmax
+    for v in (-0.5, -3.0):   # -3 l0/s: the slow-twitch part hits its 100 W/kg cap
+        s = model.power(_state(muscles, a=a, v=v)).terms["shortening_lengthening"] / mass
+        np.testing.assert_allclose(s, 1.5 * a * a * (np.minimum(-a_st * v, 100) * st - a_ft * v * (1 - st)), rtol=1e-12)
+    s = model.power(_state(muscles, a=a, v=0.7)).terms["shortening_lengthening"] / mass
+    np.testing.assert_allclose(s, 1.5 * a * 4.0 * a_st * 0.7, rtol=1e-12)
+    s03 = E.Umberger2010Metabolic(recruitment=False, negative_work=False, forbid_negative_total=False,
+                                  minimum_heat=False).power(_state(muscles, a=a, v=0.7))
+    np.testing.assert_allclose(s03.terms["shortening_lengthening"] / mass, 1.5 * a * 0.3 * a_st * 0.7, rtol=1e-12)
+    np.testing.assert_allclose(s03.terms["mechanical_work"], 0.0)   # 2003: no negative work
+    # above l0 the heat terms scale with f_L (AM: 0.4 + 0.6 f_L)
+    lo = model.power(_state(muscles, a=a, v=-0.5, lt=1.0, f_l=0.7))
+    hi = model.power(_state(muscles, a=a, v=-0.5, lt=1.2, f_l=0.7))
+    np.testing.assert_allclose(hi.terms["shortening_lengthening"], 0.7 * lo.terms["shortening_lengthening"], rtol=1e-12)
+    np.testing.assert_allclose(hi.terms["activation_maintenance"], (0.4 + 0.6 * 0.7) * lo.terms["activation_maintenance"], rtol=1e-12)
+
+
+def test_mechanical_work_is_minus_active_force_times_velocity(muscles):
+    f_max = muscles.max_isometric_force[:, None]
+    l0 = muscles.optimal_fiber_length[:, None]
+    for model in (E.Umberger2010Metabolic(forbid_negative_total=False, minimum_heat=False),
+                  E.Bhargava2004Metabolic(forbid_negative_total=False, minimum_heat=False)):
+        for v in (-0.8, 0.4):
+            w = model.power(_state(muscles, a=0.5, v=v, f_l=0.9, f_v=1.2)).terms["mechanical_work"]
+            np.testing.assert_allclose(w, -f_max * 0.5 * 0.9 * 1.2 * v * l0, rtol=1e-12)
+
+
+def test_bhargava_terms_at_known_points(muscles):
+    """Bhargava et al. 2004: activation 40/133, maintenance 74/111 W/kg recruited by sin/cos of u,
+    maintenance × g(l̃), shortening −0.25 F_M V_M (total fibre force), none in lengthening."""
+    model = E.Bhargava2004Metabolic(forbid_negative_total=False, minimum_heat=False)
+    st = _st(muscles)
+    u = 0.7
+    us, uf = st * np.sin(np.pi * u / 2), (1 - st) * (1 - np.cos(np.pi * u / 2))
+    for lt, g in ((1.0, 1.0), (0.75, 0.75), (1.25, 0.5), (1.6, 0.0), (0.2, 0.5)):
+        x = _state(muscles, a=0.5, u=u, lt=lt)
+        p = model.power(x)
+        mass = model.muscle_mass(x)
+        np.testing.assert_allclose(p.terms["activation"] / mass, 40 * us + 133 * uf, rtol=1e-12)
+        np.testing.assert_allclose(p.terms["maintenance"] / mass, g * (74 * us + 111 * uf), rtol=1e-12)
+    f_max, l0 = muscles.max_isometric_force[:, None], muscles.optimal_fiber_length[:, None]
+    p = model.power(_state(muscles, a=0.5, v=-0.6, f_l=0.9, f_v=0.5, f_pe=0.1))
+    np.testing.assert_allclose(p.terms["shortening"], 0.25 * f_max * (0.5 * 0.9 * 0.5 + 0.1) * 0.6 * l0, rtol=1e-12)
+    p = model.power(_state(muscles, a=0.5, v=0.6, f_l=0.9, f_v=1.3, f_pe=0.1))
+    np.testing.assert_allclose(p.terms["shortening"], 0.0)
+
+
+@pytest.mark.parametrize("name", ["umberger2010", "bhargava2004"])
+def test_safeguards_no_negative_total_and_minimum_heat(muscles, name):
+    """Over random states: terms sum to the total, total ≥ 0, heat ≥ 1 W/kg; off, they can fail."""
+    rng = np.random.default_rng(3)
+    n = 400
+    kw = dict(a=rng.uniform(0, 1, (4, n)), u=rng.uniform(0, 1, (4, n)), lt=rng.uniform(0.5, 1.5, (4, n)),
+              v=rng.uniform(-6, 6, (4, n)), f_l=rng.uniform(0, 1, (4, n)), f_v=rng.uniform(0, 1.8, (4, n)))
+    x = _state(muscles, **kw)
+    model = E.get_metabolic_model(name)
+    p = model.power(x)
+    np.testing.assert_allclose(sum(p.terms.values()), p.total, rtol=1e-12, atol=1e-12)
+    assert np.all(p.total >= -1e-9)
+    heat = p.total - p.terms["mechanical_work"]
+    assert np.all(heat >= model.muscle_mass(x) - 1e-9)
+    raw = dataclasses.replace(model, forbid_negative_total=False, minimum_heat=False).power(x)
+    assert np.any(raw.total < 0)   # the eccentric samples: the safeguards matter on this set
+    np.testing.assert_allclose(raw.terms["minimum_heat"], 0.0)
+
+
+@pytest.mark.parametrize("name", ["umberger2010", "bhargava2004"])
+def test_new_models_are_continuous_at_zero_velocity(muscles, name):
+    model = E.get_metabolic_model(name)
+    eps = 1e-9
+    lo = model.power(_state(muscles, a=0.5, v=-eps)).total
+    hi = model.power(_state(muscles, a=0.5, v=eps)).total
+    np.testing.assert_allclose(lo, hi, rtol=1e-6)
+
+
+def test_negative_activation_costs_like_zero(muscles):
+    for name in ("umberger2010", "bhargava2004"):
+        model = E.get_metabolic_model(name)
+        np.testing.assert_allclose(model.power(_state(muscles, a=-0.2)).total, model.power(_state(muscles, a=0.0)).total)
