@@ -55,6 +55,7 @@ __all__ = [
     "PAPER_TURNING_POINT_NM_PER_RAD",
     "paper_reference",
     "build_summary",
+    "metabolic_models_section",
     "summary_rows",
     "SUMMARY_CSV_COLUMNS",
     "summary_csv_columns",
@@ -466,6 +467,38 @@ def _png_data_uri(path: Path) -> str:
     return "data:image/png;base64," + base64.b64encode(Path(path).read_bytes()).decode("ascii")
 
 
+def metabolic_models_section(summary: Mapping[str, Any]) -> str:
+    """HTML: which metabolic model the headline uses, and J* / the energy change under each model
+    (summary ``metabolic_models``, :func:`exotendon.energy_comparison.metabolic_models_summary`);
+    "" without it.
+
+    Examples
+    --------
+    >>> s = {"metabolic_models": {"selected": "luo2022", "models": {"luo2022": {
+    ...     "optimal_stiffness_nm_per_rad": 26.5, "metabolic_change_percent": -4.8,
+    ...     "metabolic_energy_j": 70.0, "optimal_metabolic_energy_j": 66.6}}}}
+    >>> ">26.5</td>" in metabolic_models_section(s)
+    True
+    """
+    block = summary.get("metabolic_models") or {}
+    models = block.get("models") or {}
+    if not models:
+        return ""
+    names = {"luo2022": "Luo et al. 2022 eqs. 12–14 (the paper)", "umberger2010": "Umberger 2010 (OpenSim probe)",
+             "bhargava2004": "Bhargava et al. 2004 (OpenSim probe)"}
+    rows = [[names.get(m, m) + (" — headline" if m == block.get("selected") else ""),
+             v.get("metabolic_energy_j"), v.get("optimal_stiffness_nm_per_rad"),
+             v.get("optimal_metabolic_energy_j"), v.get("metabolic_change_percent")] for m, v in models.items()]
+    return "\n".join([
+        "<h2>Energy model: J* under each metabolic model</h2>",
+        f"<p>Headline energy model: <b>{html.escape(str(block.get('selected', '')))}</b>. The same muscle states "
+        "(activation, fibre length and velocity of the sweep; excitation = activation) under each model "
+        f"(docs/energy.md); optimum: {html.escape(str(block.get('optimum', '')))}.</p>",
+        _table(("metabolic model", "energy at J = 0 (J)", "J* (N·m/rad)", "energy at J* (J)", "change at J* (%)"),
+               rows, numeric=(1, 2, 3, 4)),
+    ])
+
+
 def render_report(
     summary: Mapping[str, Any],
     figures: Mapping[str, str | Path],
@@ -512,6 +545,7 @@ def render_report(
         f"Fraction of (stiffness, sample) points the sweep flags feasible (seed redistribution: "
         f"0 ≤ a ≤ 1 for every muscle; static optimization: hip moment balanced within bounds): "
         f"{_fmt(summary.get('feasible_fraction'))}.</p>",
+        metabolic_models_section(summary),
         "<h2>Fit metrics: ours vs the paper</h2>",
         _fit_table(summary),
         "<p class='note'>The paper reports a single “r²” per curve without defining it; both the "

@@ -52,7 +52,13 @@ def test_run_study_calls_the_api_with_the_settings(monkeypatch, default_gait, de
     assert ("calibrating: step H", 1.0) in seen and any(s.startswith("sweeping: ") for s, _ in seen)
     assert seen[-1][1] == 1.0
     direct = sweep(default_calibration, settings.sweep, spring=settings.spring)
-    xr.testing.assert_identical(study.sweep, direct)
+    # issue 14: the study adds the energy of every metabolic model (energy_comparison); the
+    # sweep's own variables are those of the direct sweep, unchanged
+    from exotendon.energy_comparison import study_comparison
+    xr.testing.assert_identical(study.sweep, study_comparison(direct, default_calibration, settings))
+    for name in direct.data_vars:
+        xr.testing.assert_identical(study.sweep[name], direct[name])
+    assert study.summary["metabolic_models"]["selected"] == "luo2022"
     assert study.calibration is default_calibration and study.settings is settings and study.gait is default_gait
     assert study.summary["optimal_stiffness_nm_per_rad"] == float(direct["optimal_stiffness"])
     assert study.summary["settings"]["sweep"]["stiffness_step"] == 100.0

@@ -30,6 +30,7 @@ import numpy as np
 
 from .._fields import check_bounds, check_fields, choice, custom, integer, optional_path, quantity
 from ..curves import CURVE_SETS
+from ..energy import DEFAULT_METABOLIC_MODEL, METABOLIC_MODEL_NAMES
 from ..errors import ParameterError
 from ..muscle_table import default_muscle_table
 
@@ -229,6 +230,10 @@ class ModelSettings:
         :func:`exotendon.osim_anatomy.muscles_from_osim` (needs ``pip install
         'exotendon[opensim]'``); default: the cycle's own shipped model, else a shipped model
         scaled to the subject (docs/anatomy.md).
+    metabolic : {"luo2022", "umberger2010", "bhargava2004"}
+        The metabolic model (:data:`exotendon.energy.METABOLIC_MODELS`) of the study's headline
+        energy and optimum J* (the sweep reports all three side by side either way; docs/energy.md).
+        The calibration's step-I ``metabolic`` objective keeps the paper's model.
 
     Examples
     --------
@@ -246,6 +251,8 @@ class ModelSettings:
         source="the anatomy's subject mass; Luo et al. 2022 §2.2 (170 cm / 70 kg) for the paper anatomy")
     anatomy: str = choice(ANATOMIES, "subject", "muscle model: the subject's OpenSim anatomy or the paper's")
     osim: Path | None = optional_path("the subject's scaled OpenSim model (needs the [opensim] extra)")
+    metabolic: str = choice(METABOLIC_MODEL_NAMES, DEFAULT_METABOLIC_MODEL,
+                            "metabolic model of the reported energy and J* (docs/energy.md)")
 
     def __post_init__(self) -> None:
         if isinstance(self.osim, str):

@@ -392,6 +392,11 @@ def figure_metabolic_energy(sweep: "xr.Dataset") -> "Figure":
     if np.isfinite(e0) and e0 != 0:
         sec = ax.secondary_yaxis("right", functions=(lambda e: 100.0 * (e / e0 - 1.0), lambda p: e0 * (1.0 + p / 100.0)))
         sec.set_ylabel("Change of total vs J = 0 (%)")
+    if "total_metabolic_energy_by_model" in sweep:  # issue 14: the other energy models, same states
+        for k, name in enumerate(sweep["metabolic_model"].values):
+            if str(name) != sweep.attrs.get("metabolic_model", "luo2022"):
+                ax.plot(stiffness, sweep["total_metabolic_energy_by_model"].sel(metabolic_model=name).values,
+                        color="0.4", lw=1.0, ls=("--", ":", "-.")[k % 3], label=f"total, {name} model")
     ax.legend(fontsize=8)
-    ax.set_title("Metabolic energy vs EET stiffness")
+    ax.set_title(f"Metabolic energy vs EET stiffness ({sweep.attrs.get('metabolic_model', 'luo2022')} model)")
     return fig
