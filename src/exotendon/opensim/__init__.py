@@ -17,7 +17,9 @@ Modules (details and reasons in docs/opensim.md):
 - :mod:`~exotendon.opensim.so_model` and :mod:`~exotendon.opensim.crosscheck`: OpenSim's
   ``StaticOptimization`` posed as our hip-balance problem
   (:func:`opensim_static_optimization` with :class:`StaticOptimizationOptions`,
-  :func:`opensim_stiffness_sweep`), the cross-check of ``redistribution="static_optimization"``.
+  :func:`opensim_stiffness_sweep`), the cross-check of ``redistribution="static_optimization"``;
+- :mod:`~exotendon.opensim.metabolics`: OpenSim's Umberger 2010 / Bhargava 2004 probes at
+  exotendon's muscle states (:func:`opensim_metabolic_power`, :func:`compare_metabolic_probes`).
 
 Examples
 --------
@@ -71,6 +73,7 @@ from .model import (
     length_expression,
     spring_expression,
 )
+from .metabolics import compare_metabolic_probes, metabolic_states, opensim_metabolic_power
 from .results import OpenSimResultFiles, write_opensim_results
 from .so_model import (
     HIP_DEMAND_NAME,
@@ -105,6 +108,9 @@ __all__ = [
     "static_optimization_model",
     "opensim_static_optimization",
     "opensim_stiffness_sweep",
+    "opensim_metabolic_power",
+    "compare_metabolic_probes",
+    "metabolic_states",
     "StaticOptimizationOptions",
     "StaticOptimizationRun",
     "HIP_COORDINATE",
