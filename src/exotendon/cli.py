@@ -19,6 +19,7 @@ Commands (docs/cli.md has the details)::
                   [--seed N] [--quiet] [--force]
     exotendon figures RESULTS.nc [--out DIR] [--force]
     exotendon export-osim CALIBRATION.json --out MODEL.osim [--stiffness J] [--force]
+    exotendon verify-opensim [--calibration CALIBRATION.json] [--stiffness J ...] --out DIR
     exotendon --version
 
 Every output folder is written to a temporary folder beside ``--out`` and renamed at the end,
@@ -53,6 +54,7 @@ from .cli_guards import (
     signals_interrupt, user_path,
 )
 from .cli_progress import ProgressDisplay
+from .cli_verify import register as register_verify
 from .cli_options import (  # the shared options, by their names in this module
     DATA as _DATA, CONFIG as _CONFIG, OUT as _OUT, STIFF as _STIFF, REDIS as _REDIS, SEED as _SEED, QUIET as _QUIET, COORDS as _COORDS, MOMENTS as _MOMENTS, EMG as _EMG, WINDOW as _WINDOW, SIDE as _SIDE, MASS as _MASS, HEIGHT as _HEIGHT, EMG_MAP as _EMG_MAP, FORCE as _FORCE,
     OSIM as _OSIM, ANATOMY as _ANATOMY, data_options as _data_options, model_options as _model_options,
@@ -503,6 +505,9 @@ def export_osim(
 
 
 # ----------------------------------------------------------------------------- entry point
+
+
+register_verify(app)  # `exotendon verify-opensim` (cli_verify.py)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

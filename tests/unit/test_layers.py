@@ -58,6 +58,7 @@ LAYERS: dict[str, int] = {
     "plots": 5, "report": 5, "study": 5,
     # 6 command line
     "cli": 6, "cli_guards": 6, "cli_options": 6, "cli_progress": 6, "__main__": 6,
+    "cli_verify": 6,  # issue 14: verify-opensim, registered on cli.app
 }
 
 MAX_LINES = 600
