@@ -1,0 +1,98 @@
+"""Forward simulation of the exported, assisted model in OpenSim (issue 14, exotendon.opensim.forward).
+
+One short calibration of the built-in cycle with OpenSim's muscle curves (``curves="degroote2016"``,
+so the exported muscles are exotendon's), the sweep's activations at one stiffness drive
+OpenSim's muscles over one cycle, and the run must reproduce the measured hip angle and
+exotendon's muscle forces. A control run with halved activations must fail the same checks (the
+checks can fail). ``exotendon verify-opensim`` runs the same from the command line.
+
+Needs the optional ``opensim`` package (CI has it): the module is skipped without it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+osim = pytest.importorskip("opensim")
+
+from exotendon.calibration import CalibrationSettings, ModelSettings, calibrate  # noqa: E402
+from exotendon.cli import main  # noqa: E402
+from exotendon.gait import load_gait  # noqa: E402
+from exotendon.opensim import forward  # noqa: E402
+from exotendon.stiffness_sweep import sweep  # noqa: E402
+
+#: Near the default cycle's optimum J* (≈ 30 N·m/rad), where the seed rule unloads the flexors.
+STIFFNESS = 30.0
+#: The PD feedback only corrects the integration's drift: measured ~2 % of the RMS hip moment.
+FEEDBACK_SHARE_BOUND = 0.10
+
+
+@pytest.fixture(scope="module")
+def calibration():
+    osim.Logger.removeFileSink()
+    osim.Logger.setLevelString("error")
+    # a short optimizer run: the check is OpenSim vs exotendon on the same parameters, not the fit
+    return calibrate(load_gait(), CalibrationSettings(maxiter=20), model=ModelSettings(curves="degroote2016"))
+
+
+@pytest.fixture(scope="module")
+def states(calibration):
+    return sweep(calibration, [0.0, STIFFNESS])
+
+
+@pytest.fixture(scope="module")
+def run(calibration, states):
+    return forward.forward_simulation(calibration, states, STIFFNESS)
+
+
+def test_forward_run_reproduces_the_hip_angle_and_the_forces(run):
+    assert float(run["hip_angle_rms_error"]) < forward.HIP_ANGLE_RMS_BOUND
+    assert float(run["force_error_percent"].max()) < forward.FORCE_BOUND_PERCENT, run["force_error_percent"].values
+    assert float(run["hip_feedback_share"]) < FEEDBACK_SHARE_BOUND
+
+
+def test_the_spring_acts_in_the_forward_run(run, states):
+    """The EET moment along the run is eq. (20) at the run's hip angle, and it is not zero."""
+    q = run["hip_angle"].values
+    np.testing.assert_allclose(run["spring_moment"].values, STIFFNESS * np.maximum(0.0 - q, 0.0), rtol=1e-12)
+    assert float(run["spring_moment"].max()) > 5.0
+
+
+def test_opensim_muscles_supply_what_exotendons_muscles_supply(run):
+    """OpenSim's muscles + EET in the forward run give the hip moment exotendon's muscles + spring
+    supply (target − residual), within 5 % of its peak: the prescribed residual is all that the
+    run adds besides the external load and the small feedback."""
+    supplied = run["hip_target_moment"] - run["hip_residual_moment"]
+    peak = float(np.abs(supplied).max())
+    assert float(np.abs(run["hip_muscle_moment"] + run["spring_moment"] - supplied).max()) < 0.05 * peak
+
+
+def test_halved_activations_fail_the_checks(calibration, states):
+    """Control: OpenSim driven by half of exotendon's activations misses the forces by far more
+    than 5 % and the feedback has to carry a large share of the hip moment."""
+    wrong = states.copy()
+    wrong["activation"] = 0.5 * states["activation"]
+    bad = forward.forward_simulation(calibration, wrong, STIFFNESS)
+    assert float(bad["force_error_percent"].max()) > 4 * forward.FORCE_BOUND_PERCENT
+    assert float(bad["hip_feedback_share"]) > 3 * FEEDBACK_SHARE_BOUND
+
+
+def test_verify_opensim_command_writes_its_outputs(calibration, tmp_path, capsys):
+    cal_file = tmp_path / "calibration.json"
+    calibration.save(cal_file)
+    out = tmp_path / "verify"
+    assert main(["verify-opensim", "--calibration", str(cal_file), "--stiffness", str(STIFFNESS), "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == sorted(
+        ["verify_opensim.json", "verify_opensim.nc", "verify_opensim.png"])
+    summary = json.loads((out / "verify_opensim.json").read_text())
+    (row,) = summary["runs"]
+    assert row["stiffness_nm_per_rad"] == STIFFNESS and row["within_bounds"]
+    assert row["hip_angle_rms_error_deg"] < math.degrees(forward.HIP_ANGLE_RMS_BOUND)
+    assert "hip RMS" in capsys.readouterr().out
+    # bad input: one line, exit 2, nothing written
+    assert main(["verify-opensim", "--stiffness", "-1", "--out", str(tmp_path / "no")]) == 2
+    assert not (tmp_path / "no").exists()
