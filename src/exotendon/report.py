@@ -133,6 +133,12 @@ def _float(value: Any) -> float | None:
 # ------------------------------------------------------------------ summary.json / summary.csv
 
 
+def _metabolic_models(sweep: "xr.Dataset") -> dict[str, Any]:
+    from .energy_comparison import metabolic_models_summary  # imported when used (light module import)
+
+    return metabolic_models_summary(sweep)
+
+
 def build_summary(
     sweep: "xr.Dataset",
     *,
@@ -231,6 +237,7 @@ def build_summary(
             else None
         ),
         "emg_used": None if _metric(metrics, "emg_used") is None else bool(_metric(metrics, "emg_used")),
+        "metabolic_models": _metabolic_models(sweep),  # issue 14 ({} without the comparison)
         "paper": paper_reference(),
         "data": dict(data or {"provenance": str(sweep.attrs.get("provenance", ""))}),
         "settings": dict(settings or {}),

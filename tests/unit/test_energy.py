@@ -291,3 +291,71 @@ def test_negative_activation_costs_like_zero(muscles):
     for name in ("umberger2010", "bhargava2004"):
         model = E.get_metabolic_model(name)
         np.testing.assert_allclose(model.power(_state(muscles, a=-0.2)).total, model.power(_state(muscles, a=0.0)).total)
+
+
+# --------------------------------------------------------------------------------------------
+# the sweep's energy under every model (exotendon.energy_comparison, issue 14)
+# --------------------------------------------------------------------------------------------
+def test_comparison_reproduces_the_kernels_luo2022_power(default_sweep, default_calibration):
+    """From the Dataset's fibre states alone, luo2022 gives back the kernel's metabolic power."""
+    from exotendon import energy_comparison as C
+
+    p = C.sweep_metabolic_power(default_sweep, default_calibration.muscles, "luo2022")
+    np.testing.assert_allclose(p.total, default_sweep["metabolic_power"].transpose("stiffness", "muscle", "cycle").values,
+                               rtol=1e-12, atol=1e-12)
+    c = C.compare_metabolic_models(default_sweep, default_calibration.muscles)
+    np.testing.assert_allclose(c["total_metabolic_energy_by_model"].sel(metabolic_model="luo2022").values,
+                               default_sweep["total_metabolic_energy"].values, rtol=1e-12)
+    assert set(c["metabolic_model"].values.tolist()) == {"luo2022", "umberger2010", "bhargava2004"}
+
+
+def test_comparison_optimum_is_the_energy_minimum(default_sweep, default_calibration):
+    """Per model, J* with the fine-grid refinement has no more energy than any grid point, and its
+    change is against the model's own J = 0 energy."""
+    from exotendon import energy_comparison as C
+    from exotendon.stiffness_sweep import sweep
+
+    c = C.compare_metabolic_models(default_sweep, default_calibration.muscles,
+                                   refine=lambda g: sweep(default_calibration, stiffness=g))
+    for m in c["metabolic_model"].values:
+        row = c.sel(metabolic_model=m)
+        e_star = float(row["optimal_metabolic_energy_by_model"])
+        assert e_star <= float(row["total_metabolic_energy_by_model"].min()) + 1e-9
+        e0 = float(row["metabolic_energy_at_zero_by_model"])
+        assert float(row["optimal_change_percent_by_model"]) == pytest.approx(100 * (e_star / e0 - 1), rel=1e-9)
+    # luo2022: the kernel's continuous optimum and the fine-grid one agree (0.5 N·m/rad grid)
+    j_kernel = float(default_sweep["optimal_stiffness"])
+    assert float(c["optimal_stiffness_by_model"].sel(metabolic_model="luo2022")) == pytest.approx(j_kernel, abs=0.5)
+
+
+def test_selected_model_becomes_the_headline(default_sweep, default_calibration):
+    from exotendon import energy_comparison as C
+    from exotendon.stiffness_sweep import sweep_optimum
+
+    out = C.with_metabolic_comparison(default_sweep, default_calibration.muscles, "umberger2010")
+    assert out.attrs["metabolic_model"] == "umberger2010"
+    row = out.sel(metabolic_model="umberger2010")
+    np.testing.assert_allclose(out["total_metabolic_energy"].values, row["total_metabolic_energy_by_model"].values)
+    np.testing.assert_allclose(out["metabolic_energy"].sum("muscle").values, out["total_metabolic_energy"].values, rtol=1e-12)
+    assert sweep_optimum(out).stiffness == pytest.approx(float(row["optimal_stiffness_by_model"]))
+    # the rate is the new total over stride time and mass, as the kernel's
+    ratio = out["metabolic_rate"].values / out["total_metabolic_energy"].values
+    np.testing.assert_allclose(ratio, default_sweep["metabolic_rate"].values / default_sweep["total_metabolic_energy"].values)
+    # the kernel's own model is kept beside it
+    np.testing.assert_allclose(out["total_metabolic_energy_by_model"].sel(metabolic_model="luo2022").values,
+                               default_sweep["total_metabolic_energy"].values, rtol=1e-12)
+    block = C.metabolic_models_summary(out)
+    assert block["selected"] == "umberger2010" and set(block["models"]) == {"luo2022", "umberger2010", "bhargava2004"}
+    with pytest.raises(ParameterError):
+        C.with_metabolic_comparison(default_sweep, default_calibration.muscles, "umberger2003")
+
+
+def test_metabolic_setting_is_read_from_toml(tmp_path):
+    from exotendon.config import load_settings
+
+    path = tmp_path / "s.toml"
+    path.write_text('[model]\nmetabolic = "bhargava2004"\n')
+    assert load_settings(path).model.metabolic == "bhargava2004"
+    path.write_text('[model]\nmetabolic = "margaria1968"\n')
+    with pytest.raises(Exception, match="metabolic"):
+        load_settings(path)

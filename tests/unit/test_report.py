@@ -35,6 +35,7 @@ SUMMARY_KEYS = {
     "feasible_fraction",
     "optimal_feasible_fraction",
     "emg_used",
+    "metabolic_models",  # issue 14: J* and the energy change under every metabolic model
     "paper",
     "data",
     "settings",

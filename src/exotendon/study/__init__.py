@@ -98,7 +98,7 @@ class Study:
         """The study of a calibration and its sweep (builds the summary and parameter table).
         ``gait`` defaults to ``calibration.gait``."""
         from .. import __version__
-        from ..energy_comparison import metabolic_models_summary, study_comparison
+        from ..energy_comparison import study_comparison
         from ..report import build_summary
 
         sweep = study_comparison(sweep, calibration, settings)  # issue 14: every metabolic model
@@ -112,7 +112,6 @@ class Study:
             data=data_block(gait, settings),
             version=__version__,
         )
-        summary["metabolic_models"] = metabolic_models_summary(sweep)
         return cls(calibration=calibration, sweep=sweep, summary=summary,
                    parameters=calibration_parameter_rows(calibration), timeseries=timeseries,
                    settings=settings, gait=gait)
