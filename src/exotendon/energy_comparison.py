@@ -258,10 +258,14 @@ def study_comparison(sweep: xr.Dataset, calibration: Any, settings: Any = None) 
     (default ``"luo2022"``), the optimum refined by re-sweeping ``calibration`` with the study's
     ``settings.sweep`` and ``settings.spring`` (a :class:`exotendon.config.StudySettings`).
 
-    A sweep without fibre states (``fiber_length``) or already compared is returned unchanged.
+    A sweep without fibre states (``fiber_length``), already compared, or of a calibration without
+    muscle parameters is returned unchanged.
     """
     if "optimal_stiffness_by_model" in sweep or not all(v in sweep for v in ("activation", "fiber_length", "fiber_velocity")):
         return sweep
+    arrays = _arrays(getattr(calibration, "muscles", None))
+    if not all(hasattr(arrays, a) for a in ("names", "optimal_fiber_length", "max_fiber_velocity", "max_isometric_force")):
+        return sweep  # not a calibrated muscle set (a stand-in): nothing to evaluate the models with
     from .stiffness_sweep import sweep as run_sweep
 
     model = getattr(settings, "model", None)
