@@ -92,3 +92,18 @@ def test_the_cycle_exercises_every_branch(comparison, model):
     assert float(ours.sel(term="minimum_heat").max()) > 0.0
     clamped = (np.abs(ours.sel(term="total")) < 1e-9) & (ours.sel(term="mechanical_work") < 0)
     assert bool(clamped.any())
+
+
+def test_probes_match_at_a_sweeps_states():
+    """The same on the states of a stiffness sweep (seed rule, J = 30 N·m/rad near J*, compliant
+    tendon), from a short calibration with OpenSim's curves, u = a as in the sweep's comparison."""
+    from exotendon.calibration import CalibrationSettings, ModelSettings, calibrate
+    from exotendon.opensim.metabolics import sweep_states
+    from exotendon.stiffness_sweep import sweep
+
+    cal = calibrate(load_gait(), CalibrationSettings(maxiter=20), model=ModelSettings(curves="degroote2016"))
+    ds = sweep(cal, [0.0, 30.0])
+    states = sweep_states(ds, cal, 30.0)
+    spec = oi.spec_from_calibration(cal)
+    c = compare_metabolic_probes(spec, states, cal.muscles)
+    assert float(c["max_difference_percent"].max()) < ROUND_OFF_PERCENT < BRIEF_TOLERANCE_PERCENT

@@ -36,7 +36,7 @@ from ..numerics import periodic_derivative
 from .export import build_model
 from .model import HIP_COORDINATE, KNEE_COORDINATE, OsimModelSpec, import_opensim
 
-__all__ = ["PROBE_TERMS", "metabolic_states", "opensim_metabolic_power", "compare_metabolic_probes"]
+__all__ = ["PROBE_TERMS", "metabolic_states", "sweep_states", "opensim_metabolic_power", "compare_metabolic_probes"]
 
 #: Per model, its terms and the switches of the OpenSim probe constructor that measure each one:
 #: Umberger (activation_maintenance, shortening, basal, work), Bhargava (activation, maintenance,
@@ -110,6 +110,46 @@ def metabolic_states(hip_angle: Any, knee_angle: Any, state: Any, *, stride_time
         coords={"muscle": list(getattr(state, "names", ())) or None},
         attrs={"stride_time": float(stride_time)},
     )
+
+
+def sweep_states(sweep: xr.Dataset, calibration: Any, stiffness: float, *, excitation: Any = None) -> xr.Dataset:
+    """:func:`metabolic_states` of a stiffness sweep's muscle states at stiffness J.
+
+    f_L, f_V and f_PE come from the sweep's curve set (``attrs["curves"]``) at its fibre length and
+    velocity; the angles from ``calibration.gait``.
+
+    Parameters
+    ----------
+    sweep : xarray.Dataset
+        ``exotendon.stiffness_sweep.sweep(calibration, ...)`` with ``stiffness`` on its grid.
+    calibration : Calibration
+    stiffness : float
+        J [N·m/rad].
+    excitation : array_like (M, N), optional
+        Default u = a.
+    """
+    from types import SimpleNamespace
+
+    from ..curves import get_curve_set
+
+    grid = np.asarray(sweep["stiffness"].values, dtype=float)
+    k = np.flatnonzero(np.isclose(grid, float(stiffness), rtol=0.0, atol=1e-9))
+    if k.size == 0:
+        raise ParameterError(f"stiffness {stiffness:g} N·m/rad is not on the sweep's grid {grid.tolist()}")
+    row = sweep.isel(stiffness=int(k[0])).transpose("muscle", "cycle", ...)
+    arrays = calibration.muscles.arrays()
+    curves = get_curve_set(str(sweep.attrs.get("curves", "luo2022")))
+    l0 = np.asarray(arrays.optimal_fiber_length, dtype=float)[:, None]
+    vmax = np.asarray(arrays.max_fiber_velocity, dtype=float)[:, None]
+    lm, vm = np.asarray(row["fiber_length"].values, dtype=float), np.asarray(row["fiber_velocity"].values, dtype=float)
+    state = SimpleNamespace(
+        names=tuple(str(m) for m in sweep["muscle"].values), activation=row["activation"].values, fiber_length=lm,
+        fiber_velocity=vm, active_force_length=curves.active_force_length(lm / l0),
+        force_velocity=curves.force_velocity(-vm / vmax),
+        passive_force=np.asarray(arrays.max_isometric_force, dtype=float)[:, None] * curves.passive_force_length(lm / l0))
+    gait = calibration.gait
+    return metabolic_states(gait.hip_angle, gait.knee_angle, state, stride_time=float(sweep.attrs.get("stride_time", gait.stride_time)),
+                            excitation=excitation, muscles=arrays)
 
 
 def _probe(osim: Any, name: str, term: str, switches: tuple[bool, ...], spec: OsimModelSpec, model: Any) -> Any:
