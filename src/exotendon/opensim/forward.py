@@ -192,7 +192,9 @@ def forward_simulation(calibration: Any, sweep: xr.Dataset, stiffness: float = 0
         ``hip_target_moment``, ``hip_muscle_moment`` (OpenSim's muscles at the run's state),
         ``spring_moment`` [N·m]; (muscle, cycle): ``mtu_force`` (OpenSim) and
         ``exotendon_mtu_force`` [N]; scalars ``hip_angle_rms_error``, ``knee_angle_rms_error``
-        [rad], ``force_error_percent`` (muscle) and the RMS shares of the hip target moment
+        [rad], ``force_error_percent`` (muscle; ``force_error_percent_in_bounds`` over the samples
+        where exotendon's activation is in [0, 1], ``activation_above_one`` the samples where it is
+        not: the run's activation is 1 there) and the RMS shares of the hip target moment
         ``hip_feedback_share``, ``hip_residual_share``, ``hip_external_share`` [1].
     """
     osim = import_opensim()
@@ -262,6 +264,9 @@ def forward_simulation(calibration: Any, sweep: xr.Dataset, stiffness: float = 0
     rms = lambda x: float(np.sqrt(np.mean(np.square(x))))  # noqa: E731
     peak = np.max(np.abs(force), axis=1)
     force_error = 100.0 * np.max(np.abs(out_f - force), axis=1) / np.where(peak > 0, peak, np.nan)
+    raw = np.asarray(row["activation"].values, dtype=float)
+    inside = (raw >= 0.0) & (raw <= 1.0)  # where OpenSim's muscle can take exotendon's activation
+    force_error_inside = 100.0 * np.max(np.where(inside, np.abs(out_f - force), 0.0), axis=1) / np.where(peak > 0, peak, np.nan)
     target_rms = rms(target)
     c, mc = ("cycle",), ("muscle", "cycle")
     return xr.Dataset(
@@ -287,6 +292,10 @@ def forward_simulation(calibration: Any, sweep: xr.Dataset, stiffness: float = 0
             "knee_angle_rms_error": ((), rms(out_q[1] - q[1]), {"units": "rad"}),
             "force_error_percent": ("muscle", force_error, {"units": "%", "long_name":
                                     "max |F_OpenSim − F_exotendon| over the cycle, % of exotendon's peak"}),
+            "force_error_percent_in_bounds": ("muscle", force_error_inside, {"units": "%", "long_name":
+                                              "the same over the samples where exotendon's activation is in [0, 1]"}),
+            "activation_above_one": ("muscle", np.count_nonzero(raw > 1.0, axis=1), {"units": "1", "long_name":
+                                     "samples where exotendon's activation exceeds 1 (the run uses 1 there)"}),
             "hip_feedback_share": ((), rms(out_fb[0]) / target_rms, {"units": "1", "long_name":
                                    "RMS feedback / RMS hip target moment"}),
             "hip_residual_share": ((), rms(target - supplied[0]) / target_rms, {"units": "1"}),
@@ -380,6 +389,12 @@ def verification_summary(ds: xr.Dataset) -> dict[str, Any]:
             "hip_angle_rms_error_deg": math.degrees(hip),
             "knee_angle_rms_error_deg": math.degrees(float(r["knee_angle_rms_error"])),
             "force_error_percent_of_peak": force,
+            "force_error_percent_of_peak_where_activation_in_bounds": {
+                str(m): float(r["force_error_percent_in_bounds"].sel(muscle=m)) for m in ds["muscle"].values}
+            if "force_error_percent_in_bounds" in r else None,
+            "samples_with_activation_above_one": {
+                str(m): int(r["activation_above_one"].sel(muscle=m)) for m in ds["muscle"].values}
+            if "activation_above_one" in r else None,
             "hip_feedback_share": float(r["hip_feedback_share"]),
             "hip_residual_share": float(r["hip_residual_share"]),
             "hip_external_share": float(r["hip_external_share"]),
