@@ -222,16 +222,19 @@ def report_stage(progress: Optional[Progress], name: str, fraction: float) -> No
 
 
 def write_figures(folder: Path, sweep: "xr.Dataset", timeseries: "xr.Dataset | None", summary: Mapping[str, Any],
-                  parameters: list, *, report: bool = True, progress: Optional[Progress] = None) -> None:
+                  parameters: list, *, report: bool = True, progress: Optional[Progress] = None,
+                  design: "xr.Dataset | None" = None) -> None:
     """Draw ``folder/figures/fig04…fig13.png`` and, with ``report``, write ``folder/report.html``
-    (figures embedded, the ``summary`` numbers and the ``parameters`` table).
+    (the interactive page of the sweep, the ``summary`` numbers and the ``parameters`` table;
+    docs/report.md).
 
     Parameters
     ----------
     folder : path
         An existing folder; ``figures/`` is created in it.
     sweep, timeseries : xarray.Dataset
-        The sweep result and the calibration time series (None: figures 4 and 5 are skipped).
+        The sweep result and the calibration time series (None: figures 4 and 5 and the
+        report's calibration charts are skipped).
     summary : mapping
         summary.json (:func:`exotendon.report.build_summary`).
     parameters : list of dict
@@ -240,15 +243,19 @@ def write_figures(folder: Path, sweep: "xr.Dataset", timeseries: "xr.Dataset | N
         Also write report.html.
     progress : callable, optional
         ``progress(stage, fraction)``, called at the start (0) and end (1) of each stage.
+    design : xarray.Dataset, optional
+        A design map (:func:`exotendon.design.design_map`) for the report's heat map.
     """
     from .. import plots
-    from ..report import render_report
+    from ..report import extra_sections, render_report, report_payload
 
     report_stage(progress, "Drawing figures 4-13", 0.0)
-    files = plots.save_figures(sweep, timeseries, Path(folder) / FIGURES_DIR)
+    plots.save_figures(sweep, timeseries, Path(folder) / FIGURES_DIR)
     report_stage(progress, "Drawing figures 4-13", 1.0)
     if report:
         report_stage(progress, "Writing report.html", 0.0)
-        text = render_report(summary, files.paths, captions=files.captions, parameters=parameters)
+        payload = report_payload(sweep, summary, timeseries=timeseries, design=design)
+        text = render_report(summary, payload, parameters=parameters,
+                             sections=extra_sections(sweep, summary, timeseries))
         (Path(folder) / REPORT_FILE).write_text(text, encoding="utf-8")
         report_stage(progress, "Writing report.html", 1.0)

@@ -1,11 +1,10 @@
-"""Summary (JSON/CSV) and a self-contained HTML report of a run; the paper's reported numbers.
+"""summary.json, summary.csv, the parameter table and the paper's reported numbers.
 
 The numbers Luo et al. (2022) report are kept here, once, as named constants
 (:data:`PAPER_JOINT_R2` …); :func:`paper_reference` gives them as the ``paper`` block of
 summary.json. :func:`build_summary` assembles summary.json from the calibration metrics and
 the sweep result (docs/architecture.md schemas), :func:`summary_rows` the per-stiffness rows of
-summary.csv, :func:`parameter_rows` the parameter table (via ``_fields.describe_fields``) and
-:func:`render_report` the HTML page with the figures embedded as base64 PNGs.
+summary.csv and :func:`parameter_rows` the parameter table (via ``_fields.describe_fields``).
 
 summary.json keys (docs/cli.md lists them with units):
 ``exotendon_version``, ``joint.{r2, pearson_r2, rmse_nm_per_kg}``,
@@ -27,19 +26,16 @@ Examples
 
 from __future__ import annotations
 
-import base64
 import dataclasses
-import html
 import json
 import math
-from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, Iterable, Mapping
 
 import numpy as np
 
-from ._json import to_jsonable
-from .names import MUSCLES
+from .._json import to_jsonable
+from ..names import MUSCLES
 
 if TYPE_CHECKING:  # pragma: no cover
     import xarray as xr
@@ -59,7 +55,7 @@ __all__ = [
     "SUMMARY_CSV_COLUMNS",
     "summary_csv_columns",
     "parameter_rows",
-    "render_report",
+    "summary_json_text",
 ]
 
 # ------------------------------------------------------------------ the paper's reported values
@@ -166,12 +162,12 @@ def build_summary(
     dict
         JSON-ready (no NaN: missing or non-finite numbers are null).
     """
-    from . import __version__
+    from .. import __version__
 
     stiffness = np.asarray(sweep["stiffness"].values, dtype=float)
     total = np.asarray(sweep["total_metabolic_energy"].values, dtype=float)
     rate = np.asarray(sweep["metabolic_rate"].values, dtype=float) if "metabolic_rate" in sweep else None
-    from .plots import optimum
+    from ..plots import optimum
 
     opt = optimum(sweep)
     at_zero = np.flatnonzero(stiffness == 0.0)
@@ -184,7 +180,7 @@ def build_summary(
 
     sources: dict[str, str] = {}
     if timeseries is not None and "test_activation" in timeseries:
-        from .plots import activation_sources
+        from ..plots import activation_sources
 
         sources = activation_sources(timeseries)
 
@@ -235,18 +231,6 @@ def build_summary(
         "settings": dict(settings or {}),
     }
     return to_jsonable(summary)
-
-
-def _emg_note(summary: Mapping[str, Any]) -> str:
-    """One line saying whether the calibration used EMG (an IK + ID trial has none)."""
-    used = summary.get("emg_used")
-    if used is False:
-        return ("<p class='note'><b>No EMG was used.</b> The trial has no EMG; the test activations "
-                "are a static optimization of the starting model (docs/calibration.md), so the muscle-level "
-                "metrics compare the model with itself, not with measured EMG.</p>")
-    if used is True:
-        return "<p class='note'>EMG was used: the test activations come from the trial's EMG envelopes.</p>"
-    return ""
 
 
 def _muscles_of(sweep: "xr.Dataset") -> tuple[str, ...]:
@@ -332,7 +316,7 @@ def parameter_rows(*objects: tuple[str, Any]) -> list[dict[str, Any]]:
         ``_fields.describe_fields``. A field without a literature source inherits the object's
         own ``source`` text (e.g. ``MuscleParameters.source``) when it has one.
     """
-    from ._fields import describe_fields
+    from .._fields import describe_fields
 
     rows: list[dict[str, Any]] = []
 
@@ -368,186 +352,6 @@ def parameter_rows(*objects: tuple[str, Any]) -> list[dict[str, Any]]:
         if obj is not None:
             walk(group, obj)
     return rows
-
-
-# ------------------------------------------------------------------ HTML
-
-
-_CSS = """
-body{font-family:system-ui,-apple-system,Segoe UI,Helvetica,Arial,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
-h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:2em}
-table{border-collapse:collapse;margin:.5em 0 1em}th,td{border:1px solid #ccc;padding:.25em .6em;text-align:left;font-size:.9em}
-th{background:#f3f3f3}td.num{text-align:right;font-variant-numeric:tabular-nums}
-figure{margin:1.5em 0}figure img{max-width:100%;border:1px solid #eee}figcaption{font-size:.9em;color:#444}
-.note{color:#555;font-size:.9em}code{background:#f5f5f5;padding:0 .2em}
-"""
-
-
-def _fmt(value: Any, digits: int = 4) -> str:
-    if value is None:
-        return "—"
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, np.integer)):
-        return str(int(value))
-    if isinstance(value, (float, np.floating)):
-        return f"{float(value):.{digits}g}"
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_fmt(v, digits) for v in value) + "]"
-    return str(value)
-
-
-def _g(value: Any) -> str:
-    return "—" if value is None else f"{float(value):g}"
-
-
-def _table(header: Iterable[str], rows: Iterable[Iterable[Any]], numeric: Iterable[int] = ()) -> str:
-    numeric = set(numeric)
-    head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
-    body = []
-    for row in rows:
-        cells = []
-        for i, cell in enumerate(row):
-            cls = ' class="num"' if i in numeric else ""
-            cells.append(f"<td{cls}>{html.escape(cell if isinstance(cell, str) else _fmt(cell))}</td>")
-        body.append("<tr>" + "".join(cells) + "</tr>")
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
-
-
-def _fit_table(summary: Mapping[str, Any]) -> str:
-    paper = summary.get("paper") or paper_reference()
-    joint = summary.get("joint", {})
-    rows: list[list[Any]] = [
-        ["hip moment", "R² (1 − SS_res/SS_tot)", joint.get("r2"), paper["joint"]["r2"]],
-        ["hip moment", "Pearson r²", joint.get("pearson_r2"), paper["joint"]["r2"]],
-        ["hip moment", "RMSE (N·m/kg)", joint.get("rmse_nm_per_kg"), paper["joint"]["rmse_nm_per_kg"]],
-    ]
-    for m in summary.get("muscles") or MUSCLES:
-        ours = summary.get("muscles", {}).get(m, {})
-        pm = paper["muscles"].get(m, {})
-        label = m.replace("_", " ")
-        src = ours.get("test_activation_source") or ""
-        if src and ("published" in src.lower() or "pattern" in src.lower()):
-            label += " (vs a published timing pattern, not EMG)"
-        rows.append([label, "activation R²", ours.get("activation_r2"), pm.get("activation_r2")])
-        rows.append([label, "activation Pearson r²", ours.get("activation_pearson_r2"), pm.get("activation_r2")])
-        rows.append([label, "activation RMSE (1)", ours.get("activation_rmse"), pm.get("activation_rmse")])
-    rows.append(
-        [
-            "hip muscles",
-            "metabolic energy per cycle at J = 0 (J)",
-            summary.get("metabolic_energy_j"),
-            f"{paper['metabolic_energy_j']} ± {paper['metabolic_energy_sd_j']}",
-        ]
-    )
-    rows.append(
-        [
-            "sweep",
-            "optimal stiffness (ours: min. metabolic energy; paper: turning point of trends) (N·m/rad)",
-            summary.get("optimal_stiffness_nm_per_rad"),
-            f"≈ {paper['turning_point_stiffness_nm_per_rad']:g}",
-        ]
-    )
-    return _table(("level", "metric", "ours", "Luo et al. 2022"), rows, numeric=(2, 3))
-
-
-def _settings_table(settings: Mapping[str, Any]) -> str:
-    rows = []
-    for section, table in settings.items():
-        if isinstance(table, Mapping):
-            for key, value in table.items():
-                rows.append([f"[{section}]", key, _fmt(value) if not isinstance(value, str) else value])
-        else:
-            rows.append(["", section, _fmt(table) if not isinstance(table, str) else table])
-    return _table(("section", "key", "value"), rows)
-
-
-def _png_data_uri(path: Path) -> str:
-    return "data:image/png;base64," + base64.b64encode(Path(path).read_bytes()).decode("ascii")
-
-
-def render_report(
-    summary: Mapping[str, Any],
-    figures: Mapping[str, str | Path],
-    *,
-    captions: Mapping[str, str] | None = None,
-    parameters: Iterable[Mapping[str, Any]] = (),
-    title: str = "exotendon run report",
-) -> str:
-    """The self-contained HTML report (figures embedded as base64 PNG data URIs).
-
-    Parameters
-    ----------
-    summary : mapping
-        summary.json as built by :func:`build_summary`.
-    figures : mapping
-        Figure stem → PNG path (e.g. ``plots.save_figures(...).paths``).
-    captions : mapping, optional
-        Figure stem → caption.
-    parameters : iterable of mapping
-        Rows of :func:`parameter_rows`.
-    title : str
-
-    Returns
-    -------
-    str
-        One HTML document; it references no external file.
-    """
-    captions = captions or {}
-    data = summary.get("data", {}) or {}
-    grid = summary.get("stiffness_grid_nm_per_rad", {}) or {}
-    j_opt = summary.get("optimal_stiffness_nm_per_rad")
-    change = summary.get("metabolic_change_percent")
-    parts = [
-        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
-        f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
-        f"<h1>{html.escape(title)}</h1>",
-        f"<p class='note'>exotendon {html.escape(str(summary.get('exotendon_version', '')))} — a "
-        "reimplementation of Luo, Cai et al. (2022), Comput Intell Neurosci 2022:1987345, on real gait data.</p>",
-        "<h2>Optimum stiffness</h2>",
-        f"<p>Minimum total metabolic energy of the four hip muscles at <b>J* = {'—' if j_opt is None else f'{float(j_opt):.4g}'} N·m/rad</b> "
-        f"({_fmt(summary.get('optimal_metabolic_energy_j'))} J per cycle; {_fmt(change, 2)} % vs J = 0, "
-        f"{_fmt(summary.get('metabolic_energy_j'))} J), over the grid {_g(grid.get('start'))} … "
-        f"{_g(grid.get('stop'))} N·m/rad ({grid.get('n', '—')} values). "
-        f"Fraction of (stiffness, sample) points the sweep flags feasible (seed redistribution: "
-        f"0 ≤ a ≤ 1 for every muscle; static optimization: hip moment balanced within bounds): "
-        f"{_fmt(summary.get('feasible_fraction'))}.</p>",
-        "<h2>Fit metrics: ours vs the paper</h2>",
-        _fit_table(summary),
-        "<p class='note'>The paper reports a single “r²” per curve without defining it; both the "
-        "coefficient of determination and the squared Pearson correlation are shown beside it. Its "
-        "activation RMSEs are printed in “Nm/kg” and read here as dimensionless. No dataset has "
-        "iliopsoas EMG: its test activation is a published timing pattern.</p>",
-        _emg_note(summary),
-        "<h2>Figures</h2>",
-    ]
-    for stem, path in figures.items():
-        parts.append(
-            f"<figure id='{html.escape(stem)}'><img alt='{html.escape(stem)}' src='{_png_data_uri(Path(path))}'>"
-            f"<figcaption><b>{html.escape(stem)}</b>: {html.escape(captions.get(stem, ''))}</figcaption></figure>"
-        )
-    rows = list(parameters)
-    parts.append("<h2>Parameters</h2>")
-    if rows:
-        parts.append(
-            _table(
-                ("group", "parameter", "value", "unit", "description", "source"),
-                (
-                    [r.get("group", ""), r.get("name", ""), r.get("value"), r.get("unit", ""), r.get("doc", ""), r.get("source", "")]
-                    for r in rows
-                ),
-                numeric=(2,),
-            )
-        )
-    else:
-        parts.append("<p class='note'>No parameter table available.</p>")
-    parts.append("<h2>Data provenance</h2>")
-    parts.append(_table(("item", "value"), ([k, v if isinstance(v, str) else _fmt(v)] for k, v in data.items())))
-    parts.append("<h2>Settings</h2>")
-    parts.append(_settings_table(summary.get("settings", {}) or {}))
-    parts.append(f"<p class='note'>Paper values: {html.escape(PAPER_SOURCE)}.</p>")
-    parts.append("</body></html>")
-    return "\n".join(parts)
 
 
 def summary_json_text(summary: Mapping[str, Any]) -> str:
