@@ -268,7 +268,11 @@ def test_run_writes_every_output(fake, tmp_path, capsys, figures_not_drawn):
     assert json.loads(sweep_ds.attrs["summary_json"]) == summary
     assert "test_activation" in ts and "published" in ts["test_activation"].attrs["source"]
     html = (out / "report.html").read_text()
-    assert html.count("data:image/png;base64,") == 10
+    # issue 16: report.html is the interactive page of results.nc (the ten PNGs stay in figures/,
+    # no longer embedded: they alone were 2.9 MB); its data block holds the sweep's grid
+    assert html.count("data:image/png;base64,") == 0 and "id='report-data'" in html
+    payload = json.loads(html.split("<script type='application/json' id='report-data'>")[1].split("</script>")[0])
+    assert payload["stiffness"] == [0.0, 100.0, 200.0, 300.0]
 
 
 def test_progress_bars_on_a_terminal_follow_the_api_callbacks(fake, tmp_path, capsys, monkeypatch):

@@ -193,7 +193,7 @@ def test_report_is_self_contained_with_figures_metrics_and_parameters(synthetic_
                                    settings={"sweep": {"redistribution": "seed"}}, data={"provenance": "synthetic cycle"})
     rows = [{"group": "muscles.iliopsoas", "name": "pcsa", "value": 0.00289, "unit": "m²", "doc": "PCSA",
              "source": "Luo et al. 2022"}]
-    text = report.render_report(summary, files.paths, captions=files.captions, parameters=rows)
+    text = report.render_report(summary, figures=files.paths, captions=files.captions, parameters=rows)
     # every figure embedded as a decodable PNG, nothing loaded from elsewhere
     uris = re.findall(r"src='data:image/png;base64,([A-Za-z0-9+/=]+)'", text)
     assert len(uris) == len(files.paths) == 10
@@ -224,3 +224,142 @@ def test_summary_and_csv_take_the_muscles_from_the_sweep():
     assert report.SUMMARY_CSV_COLUMNS == report.summary_csv_columns(MUSCLES)
     html = report.render_report(s, {}, parameters=[])
     assert "vastus lateralis" in html
+
+
+# ------------------------------------------------------------------ the interactive page (issue 16)
+
+
+def _payload_of(sw, **kw):
+    return report.report_payload(sw, report.build_summary(sw), **kw)
+
+
+def test_quantized_values_are_within_half_a_step():
+    from exotendon.report.payload import quantized
+
+    rng = np.random.default_rng(0)
+    x = rng.normal(0.0, 50.0, (7, 4, 30))
+    x[2, 1, 5] = np.nan
+    for per_row in (False, True):
+        block = quantized(x, per_row=per_row)
+        back = report.decode(json.loads(json.dumps(block)))
+        assert np.isnan(back[2, 1, 5])
+        scale = np.asarray(block["scale"], dtype=float)
+        step = scale[..., None] if per_row else scale
+        err = np.abs(np.nan_to_num(back - x))
+        assert np.all(err <= 0.5 * step * (1 + 1e-12))
+        assert np.max(np.abs(block["q"][0][0])) <= report.payload.QUANT_STEPS
+    # per curve, a small curve keeps its own resolution
+    small = np.stack([np.full(10, 1e-3), np.full(10, 1e3)])[None]
+    assert report.decode(quantized(small, per_row=True))[0, 0, 0] == pytest.approx(1e-3, rel=1e-4)
+
+
+def test_payload_holds_the_sweep_dataset():
+    sw = synthetic_sweep(stiffness=(0, 100, 200, 300, 400), energy_min_at=3)
+    p = _payload_of(sw, timeseries=synthetic_timeseries())
+    assert p["format"] == report.PAYLOAD_FORMAT and p["version"] == 1
+    assert p["stiffness"] == [0.0, 100.0, 200.0, 300.0, 400.0] and p["stiffness_index"] == [0, 1, 2, 3, 4]
+    assert p["cycle"] == sw["cycle"].values.tolist()
+    assert [m["name"] for m in p["muscles"]] == list(MUSCLES)
+    assert p["window_percent"] == [35.0, 65.0]
+    assert p["initial_index"] == 3 and p["optimum"]["grid_stiffness"] == 300.0
+    names = [s["name"] for s in p["cycle_series"]]
+    assert names == ["mtu_force", "activation", "muscle_moment", "mtu_power", "metabolic_power"]
+    for block in p["cycle_series"] + p["joint_series"]:
+        want = sw[block["name"]].transpose(*block["dims"]).values
+        assert block["units"] == sw[block["name"]].attrs["units"]
+        step = np.asarray(block["scale"])[..., None]
+        assert np.all(np.abs(report.decode(block) - want) <= 0.5 * step * (1 + 1e-12)), block["name"]
+    e = p["energy"]
+    np.testing.assert_allclose(report.decode(e["total_metabolic_energy"]), sw["total_metabolic_energy"].values,
+                               rtol=0, atol=0.5 * e["total_metabolic_energy"]["scale"] * (1 + 1e-12))
+    np.testing.assert_allclose(report.decode(e["feasible_fraction"]), sw["feasible"].values.mean(axis=-1), atol=1e-4)
+    cal = p["calibration"]
+    ts = synthetic_timeseries()
+    np.testing.assert_allclose(report.decode(cal["test_activation"]), ts["test_activation"].values, atol=1e-4)
+    assert cal["measured_hip_moment"]["units"] == ts["measured_hip_moment"].attrs["units"]
+    assert p["design"] is None and p["decimation"]["decimated"] is False
+    json.dumps(p, allow_nan=False)
+
+
+def test_payload_decimates_to_its_budget_and_the_page_says_so():
+    sw = synthetic_sweep(stiffness=np.arange(0.0, 1001.0, 5.0), energy_min_at=37)
+    full = len(report.payload_json(_payload_of(sw)).encode())
+    budget = full // 4
+    p = _payload_of(sw, max_bytes=budget)
+    assert len(report.payload_json(p).encode()) <= budget
+    dec = p["decimation"]
+    assert dec["decimated"] and dec["n_stiffness"] == 201 and dec["n_stiffness_shown"] < 201
+    kept = p["stiffness_index"]
+    assert {0, 37, 200} <= set(kept) and kept == sorted(kept)
+    assert p["stiffness"] == sw["stiffness"].values[kept].tolist()
+    assert p["stiffness"][p["initial_index"]] == 185.0  # the best grid stiffness stays on the slider
+    block = p["cycle_series"][0]
+    want = sw["mtu_force"].values[kept][:, :, :: dec["cycle_stride"]]
+    assert np.all(np.abs(report.decode(block) - want) <= 0.5 * np.asarray(block["scale"])[..., None] * (1 + 1e-12))
+    assert p["cycle"] == sw["cycle"].values[:: dec["cycle_stride"]].tolist()
+    assert len(p["energy"]["stiffness"]) == 201  # the energy curve keeps the full grid
+    text = report.render_report(report.build_summary(sw), p)
+    assert "Decimated to fit the page" in text and f"{dec['n_stiffness_shown']} of the sweep's 201" in text
+    with pytest.raises(ValueError, match="budget"):
+        _payload_of(sw, max_bytes=1000)
+
+
+def test_payload_design_map_block():
+    sw = synthetic_sweep()
+    j, theta = np.array([0.0, 100.0, 200.0]), np.deg2rad([-5.0, 0.0, 5.0])
+    change = np.array([[0.0, -1.0, 2.0], [0.0, -3.0, 1.0], [0.0, 0.5, 4.0]])
+    import xarray as xr
+
+    dm = xr.Dataset(
+        {"metabolic_change_percent": (("engagement_angle", "stiffness"), change, {"units": "%"}),
+         "infeasible_fraction": (("engagement_angle", "stiffness"), 0 * change, {"units": "1"}),
+         "optimum_stiffness": ((), 100.0), "optimum_engagement_angle": ((), theta[1]), "optimum_change_percent": ((), -3.0)},
+        coords={"stiffness": j, "engagement_angle": theta}, attrs={"redistribution": "seed"},
+    )
+    block = _payload_of(sw, design=dm)["design"]
+    assert block["stiffness"] == j.tolist() and block["engagement_angle_deg"] == [-5.0, 0.0, 5.0]
+    np.testing.assert_allclose(report.decode(block["metabolic_change_percent"]), change, atol=1e-3)
+    assert block["optimum"] == {"stiffness": 100.0, "engagement_angle_deg": 0.0, "change_percent": -3.0}
+
+
+def test_interactive_page_is_one_offline_file_with_escaped_text():
+    sw = synthetic_sweep()
+    sw.attrs["redistribution"] = "</script><img src=x onerror=alert(1)>"
+    summary = report.build_summary(sw, data={"provenance": "<b>bold</b> & co"})
+    text = report.render_report(summary, report.report_payload(sw, summary), title="<i>t</i>",
+                                parameters=[{"group": "g", "name": "<n>", "value": 1.0, "unit": "m", "doc": "", "source": "<s>"}])
+    assert text.count("</script>") == 2  # the payload's and the script's own end tags, nothing injected
+    assert "<img src=x" not in text and "&lt;b&gt;bold&lt;/b&gt; &amp; co" in text and "&lt;i&gt;t&lt;/i&gt;" in text
+    assert "&lt;n&gt;" in text and "&lt;s&gt;" in text
+    # nothing to load: no src/href but data URIs, a CSP that forbids connections, no fetching script
+    assert not re.search(r"(src|href)\s*=\s*['\"](?!data:)", text)
+    assert f'content="{report.REPORT_CSP}"' in text and "default-src 'none'" in report.REPORT_CSP
+    for call in ("fetch(", "XMLHttpRequest", "import(", "WebSocket", "sendBeacon", "<link"):
+        assert call not in text
+    data = re.search(r"<script type='application/json' id='report-data'>(.*?)</script>", text, re.S).group(1)
+    assert json.loads(data)["redistribution"] == sw.attrs["redistribution"]
+    # the static part stays: optimum with its feasible fraction, fit metrics, parameters, provenance, settings
+    for heading in ("Optimum stiffness", "Fit metrics", "Parameters", "Data provenance", "Settings"):
+        assert f">{heading}" in text
+    assert "Feasible fraction at the optimum" in text
+    assert "id='stiffness'" in text and "max='3'" in text
+
+
+def test_extra_sections_are_placed_and_escaped():
+    sw = synthetic_sweep()
+    summary = report.build_summary(sw)
+    text = report.render_report(summary, report.report_payload(sw, summary),
+                                sections=[report.Section("Energy <models>", "<p>one</p>"), ("Populations", "<p>two</p>")])
+    assert "<h2 id='energy-models'>Energy &lt;models&gt;</h2>\n<p>one</p>" in text
+    assert text.index("Fit metrics") < text.index("Energy &lt;models&gt;") < text.index("Populations") < text.index(
+        ">Parameters<")
+    assert report.extra_sections(sw, summary) == []  # no builder registered by default
+
+
+def test_assets_ship_as_package_data():
+    from importlib import resources
+
+    root = resources.files("exotendon.report").joinpath("assets")
+    js, css = root.joinpath("report.js").read_text(), root.joinpath("report.css").read_text()
+    assert "exotendonReport" in js and "</script" not in js.lower()
+    assert "@media print" in css
