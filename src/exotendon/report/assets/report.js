@@ -202,7 +202,7 @@
     (extras.points || []).forEach(function (p) {
       if (!isFinite(p.y)) { return; }
       out.push("<path class='point' data-series='" + esc(p.key || "") + "' fill='" + (p.fill || "#fff") + "' stroke='" + (p.stroke || "#000") +
-        "' stroke-width='1.4' d='" + markerPath(p.marker || "circle", self.sx(p.x), self.sy(p.y), p.r || 4.5) + "'><title>" + esc(p.label || "") + "</title></path>");
+        "' stroke-width='" + (p.width || 1.4) + "' d='" + markerPath(p.marker || "circle", self.sx(p.x), self.sy(p.y), p.r || 4.5) + "'><title>" + esc(p.label || "") + "</title></path>");
     });
     // legend
     out.push("<g class='legend'>");
@@ -296,7 +296,7 @@
     xLabel: "EET stiffness J (" + stiffnessUnits + ")", xName: "J", xUnits: stiffnessUnits,
     yLabel: axisLabel("Metabolic energy per cycle", energy.units),
     yDomain: niceDomain(0, extent(energy.total)[1]), focusable: true,
-    onclick: function (x) { setIndex(nearestIndex(x)); }
+    onclick: function (x) { R.choose(nearestIndex(x)); }
   });
 
   function nearestIndex(j) {
@@ -342,7 +342,7 @@
     var full = energy.stiffness.indexOf(j), pts = [];
     es.forEach(function (s) { pts.push({key: s.key, x: j, y: s.values[full], marker: s.key === "total" ? "circle" : s.style.marker, stroke: s.style.color, fill: s.style.color, r: 3.6, label: s.label + " at " + jLabel(j)}); });
     energy.stiffness.forEach(function (jj, i) {
-      if (energy.feasible[i] < 1 - 1e-9) { pts.push({x: jj, y: energy.total[i], marker: "circle", fill: "none", stroke: "#777", r: 2.2, label: "infeasible samples at " + jLabel(jj)}); }
+      if (energy.feasible[i] < 1 - 1e-9) { pts.push({x: jj, y: energy.total[i], marker: "circle", fill: "none", stroke: "#777", r: 1.8, width: 0.8, label: "infeasible samples at " + jLabel(jj)}); }
     });
     if (D.optimum && isFinite(D.optimum.stiffness)) {
       pts.push({key: "optimum", x: D.optimum.stiffness, y: D.optimum.energy, marker: "star", fill: "#E69F00", stroke: "#000", r: 8,
@@ -395,13 +395,20 @@
   var fixed = document.getElementById("fixed-axes");
   R.state.fixedAxes = fixed ? fixed.checked : false;
   if (fixed) { fixed.addEventListener("change", function () { R.state.fixedAxes = fixed.checked; drawCycle(); }); }
-  slider.addEventListener("input", function () { setIndex(Number(slider.value)); });
-  document.getElementById("prev").addEventListener("click", function () { setIndex(R.state.index - 1); });
-  document.getElementById("next").addEventListener("click", function () { setIndex(R.state.index + 1); });
-  document.getElementById("to-optimum").addEventListener("click", function () { setIndex(D.initial_index); });
+  // a stiffness chosen elsewhere than on the design map leaves the map's cell unless it is the same J
+  function choose(k) {
+    var c = R.state.designCell;
+    if (c && nearestIndex(c.j) !== Math.max(0, Math.min(K - 1, k))) { R.state.designCell = null; }
+    setIndex(k);
+  }
+  R.choose = choose;
+  slider.addEventListener("input", function () { choose(Number(slider.value)); });
+  document.getElementById("prev").addEventListener("click", function () { choose(R.state.index - 1); });
+  document.getElementById("next").addEventListener("click", function () { choose(R.state.index + 1); });
+  document.getElementById("to-optimum").addEventListener("click", function () { choose(D.initial_index); });
   energyChart.svg.addEventListener("keydown", function (ev) {
     var step = {ArrowRight: 1, ArrowUp: 1, ArrowLeft: -1, ArrowDown: -1}[ev.key];
-    if (step) { setIndex(R.state.index + step); ev.preventDefault(); }
+    if (step) { choose(R.state.index + step); ev.preventDefault(); }
   });
 
   // ------------------------------------------------------------------ calibration fit (static)
@@ -467,7 +474,7 @@
         var sel = R.state.designCell, jSel = D.stiffness[R.state.index];
         var jx = m.l + (js.indexOf(nearestOf(js, jSel)) + 0.5) * cw;
         out.push("<line class='stiffness-marker' x1='" + jx.toFixed(2) + "' x2='" + jx.toFixed(2) + "' y1='" + m.t + "' y2='" + (h - m.b) + "' pointer-events='none'/>");
-        if (sel) { out.push("<rect class='selected' x='" + (m.l + sel.ji * cw).toFixed(2) + "' y='" + (h - m.b - (sel.ti + 1) * ch).toFixed(2) + "' width='" + cw.toFixed(2) + "' height='" + ch.toFixed(2) + "' pointer-events='none'/>"); }
+        if (sel) { out.push("<rect class='selected' fill='none' stroke='#000' stroke-width='2' x='" + (m.l + sel.ji * cw).toFixed(2) + "' y='" + (h - m.b - (sel.ti + 1) * ch).toFixed(2) + "' width='" + cw.toFixed(2) + "' height='" + ch.toFixed(2) + "' pointer-events='none'/>"); }
         if (dm.optimum && dm.optimum.engagement_angle_deg !== null) {
           var oj = js.indexOf(nearestOf(js, dm.optimum.stiffness)), ot = ts.indexOf(nearestOf(ts, dm.optimum.engagement_angle_deg));
           out.push("<path fill='#E69F00' stroke='#000' pointer-events='none' d='" + markerPath("star", m.l + (oj + 0.5) * cw, h - m.b - (ot + 0.5) * ch, 8) + "'><title>map optimum</title></path>");
