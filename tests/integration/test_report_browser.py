@@ -168,6 +168,14 @@ def _table(p: Page, table_id: str) -> tuple[list[str], np.ndarray]:
     return head, np.array([[float(c) for c in row] for row in rows])
 
 
+@pytest.mark.parametrize("ci", ["1", ""])
+def test_without_a_browser_it_skips_or_fails_under_ci(monkeypatch, ci):
+    monkeypatch.setenv("EXOTENDON_REQUIRE_SHARED_DATA", ci)
+    expected = pytest.fail.Exception if ci == "1" else pytest.skip.Exception
+    with pytest.raises(expected, match="no Chromium"):
+        _no_browser("no Chromium at /nowhere")
+
+
 def test_page_loads_offline_without_console_errors(page, results):
     sweep, _ = results
     assert page.errors == []
@@ -305,6 +313,7 @@ def test_design_map_cell_sets_the_slider_and_the_engagement_angle(chromium, defa
         _close_to_table(np.array([float(shown.group(1))]), np.array([want]),
                         float(np.abs(dm["metabolic_change_percent"]).max()) / 2e4, "design cell")
         _check_plotted(p, sweep, 500.0)  # the curves follow the slider
+        assert "design map at J = 500" in p.page.locator("#desc-design").text_content()
         head, cells = _table(p, "table-design")
         np.testing.assert_allclose(cells[:, 0], np.rad2deg(dm["engagement_angle"].values), atol=1e-9)
         np.testing.assert_allclose(cells[:, 1], dm["metabolic_change_percent"].sel(stiffness=500.0).values,

@@ -15,8 +15,8 @@ Extra static sections (the extension point): pass ``sections=[Section("Title", "
 Examples
 --------
 >>> text = render_report({"joint": {}}, sections=[("Notes", "<p>hello</p>")])
->>> "<h2 id='notes'>Notes</h2>" in text, "http" in text.split("<body>")[0].replace("http-equiv", "")
-(True, False)
+>>> text.startswith("<!DOCTYPE html>"), "<h2 id='notes'>Notes</h2>" in text, "id='report-data'" in text
+(True, True, False)
 """
 
 from __future__ import annotations

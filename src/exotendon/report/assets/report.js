@@ -30,7 +30,7 @@
     return dec(block.q, block.scale);
   }
   function esc(t) {
-    return String(t).replace(/&/g, "&amp;").replace(/</g, "&lt;").replace(/>/g, "&gt;").replace(/"/g, "&quot;");
+    return String(t).replace(/&/g, "&amp;").replace(/</g, "&lt;").replace(/>/g, "&gt;").replace(/"/g, "&quot;").replace(/'/g, "&#39;");
   }
   function fmt(v) {
     if (v === null || v === undefined || !isFinite(v)) { return "—"; }
@@ -509,6 +509,7 @@
         heat.table.innerHTML = "<caption>design map at J = " + fmt(js[jcol]) + " " + esc(stiffnessUnits) + "</caption><thead><tr><th scope='col'>engagement angle θe (°)</th>" +
           "<th scope='col'>metabolic change vs J = 0 (%)</th>" + (infeasible ? "<th scope='col'>infeasible samples (%)</th>" : "") + "</tr></thead><tbody>" + rows.join("") + "</tbody>";
         R.plotted.design_map = {stiffness: js[jcol], change: change.map(function (r) { return r[jcol]; })};
+        heat.summary.textContent = "Data table (text alternative): design map at J = " + fmt(js[jcol]) + " " + stiffnessUnits;
       }
     };
     var nearestOf = function (arr, v) { return arr.reduce(function (a, b) { return Math.abs(b - v) < Math.abs(a - v) ? b : a; }, arr[0]); };
@@ -518,6 +519,7 @@
       "<details><summary id='desc-design'>Data table (text alternative)</summary><table id='table-design'></table></details></div>";
     heat.svg = hbox.querySelector("svg");
     heat.table = hbox.querySelector("table");
+    heat.summary = hbox.querySelector("summary");
     var htip = hbox.querySelector(".tooltip"), hchart = hbox.querySelector(".chart");
     var pick = function (ti, ji) {
       ti = Math.max(0, Math.min(nT - 1, ti)); ji = Math.max(0, Math.min(nJ - 1, ji));
