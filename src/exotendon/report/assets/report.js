@@ -249,14 +249,13 @@
     this.series.forEach(function (s) { html += "<br>" + esc(s.label) + ": " + esc(withUnit(s.values[best], s.units)); });
     this.tip.innerHTML = html;
     this.tip.style.display = "block";
-    var r = this.svg.getBoundingClientRect(), bx = this.box.getBoundingClientRect();
+    var bx = this.box.getBoundingClientRect();
     var left = ev.clientX - bx.left + 14, top = ev.clientY - bx.top + 10;
     if (left + this.tip.offsetWidth > bx.width) { left = ev.clientX - bx.left - this.tip.offsetWidth - 14; }
     this.tip.style.left = left + "px";
     this.tip.style.top = top + "px";
     var l = this.svg.querySelector(".hover-line"), px = this.sx(xs[best]);
     l.setAttribute("x1", px); l.setAttribute("x2", px); l.setAttribute("visibility", "visible");
-    void r;
   };
 
   // ------------------------------------------------------------------ page
@@ -457,7 +456,6 @@
       return "rgb(" + c.map(function (x) { return Math.round(255 + (x - 255) * Math.pow(t, 0.8)); }).join(",") + ")";
     };
     var nT = dm.engagement_angle_deg.length, nJ = dm.stiffness.length;
-    if (!R.state.designCell) { R.state.designCell = null; }
     heat = {
       svg: null,
       draw: function () {
