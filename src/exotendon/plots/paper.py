@@ -96,7 +96,7 @@ def figure_hip_moment_metabolic(timeseries: "xr.Dataset") -> "Figure":
             0.02, 0.97, f"energy per cycle = {energy:.1f} J", transform=ax_b.transAxes, va="top", fontsize=9
         )
     ax_b.set_ylabel(f"Metabolic power ({punit})")
-    panel_title(ax_b, "b", "Total metabolic power")
+    panel_title(ax_b, "b", "Total metabolic power (Luo et al. 2022 eqs. 12–14)")
     fig.suptitle("Figure 4 — calibrated model at the joint level")
     return fig
 
