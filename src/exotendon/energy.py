@@ -19,6 +19,18 @@ Implementations (:data:`METABOLIC_MODELS`)
     the heat and work rates into one term, ``"lumped"``. A negative activation (the inverse
     dynamics reports it as computed) releases no energy: max(a, 0).
 
+``"umberger2010"`` (:class:`Umberger2010Metabolic`)
+    Umberger et al. (2003) with Umberger (2010), as OpenSim 4.6's
+    ``Umberger2010MuscleMetabolicsProbe`` with its defaults (recruitment by excitation, negative
+    work counted, no negative total, 1 W/kg heat floor, no basal rate).
+``"bhargava2004"`` (:class:`Bhargava2004Metabolic`)
+    Bhargava et al. (2004), as OpenSim 4.6's ``Bhargava2004MuscleMetabolicsProbe`` (defaults).
+
+Both take the muscle mass m = F_max / σ · ρ · l0 (σ the model's own specific tension, ρ of
+Mendez & Keys 1960) and the slow-twitch fractions of Uchida et al. 2016
+(:data:`SLOW_TWITCH_FRACTIONS`); they match OpenSim's probes term by term to round-off
+(docs/energy.md, ``tests/validation/test_opensim_metabolics.py``).
+
 A new model is one class with a ``name`` and a ``power(inputs) -> MetabolicPower`` method,
 added to :data:`METABOLIC_MODELS` (docs/architecture.md).
 
