@@ -57,11 +57,15 @@ __all__ = [
     "metabolic_models_summary",
     "COMPARISON_VARIABLES",
     "REFINE_POINTS",
+    "REFINE_RTOL",
     "study_comparison",
 ]
 
 #: Stiffnesses of the fine grid of the optimum search (:func:`compare_metabolic_models`).
 REFINE_POINTS = 41
+#: The fine sweep must reproduce the sweep's energy at the bracket ends to this relative
+#: tolerance (same states; the compliant fixed point converges to a force tolerance).
+REFINE_RTOL = 1e-4
 #: Variables :func:`compare_metabolic_models` returns (and :func:`with_metabolic_comparison` adds).
 COMPARISON_VARIABLES = (
     "metabolic_energy_by_model", "total_metabolic_energy_by_model", "metabolic_change_percent_by_model",
@@ -161,6 +165,11 @@ def compare_metabolic_models(sweep: xr.Dataset, muscles: Any,
                 fine[bracket] = refine(np.linspace(*bracket, REFINE_POINTS))
             sub = fine[bracket]
             sub_total = _model_totals(sub, muscles, (name,))[0].sum(axis=-1)
+            ends = total[i][[max(k - 1, 0), min(k + 1, grid.size - 1)]]
+            if not np.allclose(sub_total[[0, -1]], ends, rtol=REFINE_RTOL, atol=0.0):
+                raise ParameterError(
+                    f"refine: the fine sweep gives {sub_total[[0, -1]].tolist()} J at the bracket {list(bracket)} "
+                    f"N·m/rad, the sweep {ends.tolist()} J; expected the same calibration and settings")
             opt = optimal_stiffness(np.asarray(sub["stiffness"].values, dtype=float), sub_total, reference=ref)
         opts.append(opt)
     rule = ("grid minimum, refined on a fine grid between its neighbours, then parabola" if refine is not None
@@ -272,7 +281,16 @@ def study_comparison(sweep: xr.Dataset, calibration: Any, settings: Any = None) 
     selected = str(getattr(model, "metabolic", DEFAULT_METABOLIC_MODEL))
     sweep_settings, spring = getattr(settings, "sweep", None), getattr(settings, "spring", None)
 
+    attrs = sweep.attrs
+    same: dict[str, Any] = {}  # the sweep's own redistribution, whatever the settings say
+    if "redistribution" in attrs:
+        same["redistribution"] = str(attrs["redistribution"])
+    if "knee_balance" in attrs:
+        same["knee_balance"] = bool(attrs["knee_balance"])
+    if spring is None and "engagement_angle" in attrs:
+        same["engagement_angle"] = float(attrs["engagement_angle"])
+
     def refine(grid: np.ndarray) -> xr.Dataset:
-        return run_sweep(calibration, sweep_settings, stiffness=grid, spring=spring)
+        return run_sweep(calibration, sweep_settings, stiffness=grid, spring=spring, **same)
 
     return with_metabolic_comparison(sweep, calibration.muscles, selected, refine=refine)
