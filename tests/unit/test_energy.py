@@ -359,3 +359,13 @@ def test_metabolic_setting_is_read_from_toml(tmp_path):
     path.write_text('[model]\nmetabolic = "margaria1968"\n')
     with pytest.raises(Exception, match="metabolic"):
         load_settings(path)
+
+
+def test_comparison_refuses_a_refine_of_other_settings(default_sweep, default_calibration):
+    """A fine sweep of another redistribution does not reproduce the bracket energies: refused."""
+    from exotendon import energy_comparison as C
+    from exotendon.stiffness_sweep import sweep
+
+    with pytest.raises(ParameterError, match="bracket"):
+        C.compare_metabolic_models(default_sweep, default_calibration.muscles, refine=lambda g: sweep(
+            default_calibration, stiffness=g, redistribution="static_optimization"))
