@@ -321,17 +321,107 @@ def _enumerate_two(c, d, b1, b2, lo, hi):
     return a_best, lam
 
 
-def _solve_two_equalities(c, d, b1, b2, lo, hi, *, newton=True):
+def _boundary_two(c, d, b1, b2, lo, hi):
+    """The activations of a target (b1, b2) ON the boundary of the reachable zonotope.
+
+    There the feasible set is (generically) one point: walking the polygon of
+    :func:`_project_two`, the edge through the target is a generator g_j, every generator
+    before it on the walk is at one end of its range, every one after at the other, and g_j at
+    the fraction t of the edge where the target lies. A muscle of zero generator (c_i = d_i =
+    0) does not move the moments: it takes clip(0) (least a²). Returns (a, ok): ``ok`` is
+    False where the point found does not reproduce the target and box to the tolerances of :func:`_two_tolerances` (those samples
+    are left to the enumeration). Generators parallel to the edge share it: along the edge
+    they are a one-equality QP (:func:`_solve_one_equality`), the others at their ends.
+    """
+    n_muscles = c.shape[-1]
+    width = hi - lo
+    gx, gy = c * width, d * width
+    flip = (gy < 0.0) | ((gy == 0.0) & (gx < 0.0))
+    base_x = np.sum(c * lo, axis=-1) + np.sum(np.where(flip, gx, 0.0), axis=-1)
+    base_y = np.sum(d * lo, axis=-1) + np.sum(np.where(flip, gy, 0.0), axis=-1)
+    gx, gy = np.where(flip, -gx, gx), np.where(flip, -gy, gy)
+    order = np.argsort(np.arctan2(gy, gx), axis=-1)
+    sx = np.take_along_axis(gx, order, axis=-1)
+    sy = np.take_along_axis(gy, order, axis=-1)
+    steps_x = np.concatenate([sx, -sx], axis=-1)
+    steps_y = np.concatenate([sy, -sy], axis=-1)
+    px = base_x[:, None] + np.cumsum(steps_x, axis=-1) - steps_x
+    py = base_y[:, None] + np.cumsum(steps_y, axis=-1) - steps_y
+    # the edge nearest to the target, and where on it the target lies
+    rx, ry = b1[:, None] - px, b2[:, None] - py
+    length2 = steps_x * steps_x + steps_y * steps_y
+    safe = np.where(length2 > 0.0, length2, 1.0)
+    t = np.clip((rx * steps_x + ry * steps_y) / safe, 0.0, 1.0)
+    dist = np.hypot(rx - t * steps_x, ry - t * steps_y)
+    dist = np.where(length2 > 0.0, dist, np.inf)
+    edge = np.argmin(dist, axis=-1)
+    t_e = np.take_along_axis(t, edge[:, None], axis=-1)[:, 0]
+    first = edge < n_muscles
+    j = np.where(first, edge, edge - n_muscles)
+    idx = np.arange(n_muscles)[None, :]
+    jj = j[:, None]
+    t_sorted = np.where(first[:, None],
+                        np.where(idx < jj, 1.0, np.where(idx == jj, t_e[:, None], 0.0)),
+                        np.where(idx < jj, 0.0, np.where(idx == jj, 1.0 - t_e[:, None], 1.0)))
+    fraction = np.empty_like(t_sorted)
+    np.put_along_axis(fraction, order, t_sorted, axis=-1)
+    a = np.where(flip, hi - fraction * width, lo + fraction * width)
+    zero_generator = (c == 0.0) & (d == 0.0)
+    a = np.where(zero_generator, np.clip(0.0, lo, hi), a)
+    # generators parallel to the edge's (e.g. the two monoarticular muscles on an edge of
+    # constant knee moment) share the edge: along it they pose a one-equality QP, the others
+    # stay at their ends
+    ex = np.take_along_axis(sx, jj, axis=-1)
+    ey = np.take_along_axis(sy, jj, axis=-1)
+    norm = np.hypot(sx, sy)
+    parallel_sorted = (np.abs(sx * ey - sy * ex) <= 1e-9 * norm * np.hypot(ex, ey)) & (norm > 0.0)
+    parallel_sorted |= idx == jj
+    parallel = np.empty_like(parallel_sorted)
+    np.put_along_axis(parallel, order, parallel_sorted, axis=-1)
+    shared = np.flatnonzero(parallel.sum(axis=-1) > 1)
+    if shared.size:
+        e_len = np.hypot(ex[shared, 0], ey[shared, 0])
+        ux, uy = ex[shared, 0] / e_len, ey[shared, 0] / e_len
+        along = ux[:, None] * c[shared] + uy[:, None] * d[shared]
+        free = parallel[shared]
+        lo_s = np.where(free, lo[shared], a[shared])
+        hi_s = np.where(free, hi[shared], a[shared])
+        a_s, _, _ = _solve_one_equality(along, ux * b1[shared] + uy * b2[shared], lo_s, hi_s)
+        a[shared] = a_s
+    eq_tol, box_tol = _two_tolerances(c, d, b1, b2, lo, hi)
+    residual = np.maximum(np.abs(np.sum(c * a, -1) - b1), np.abs(np.sum(d * a, -1) - b2))
+    box = np.max(np.maximum(lo - a, a - hi), axis=-1)
+    ok = (residual <= eq_tol) & (box <= box_tol)
+    return np.minimum(np.maximum(a, lo), hi), ok
+
+
+def _solve_two_equalities(c, d, b1, b2, lo, hi, *, newton=True, boundary_beyond=None):
     """Exact hip + knee QP: project the targets (hip priority), then Newton, then enumeration.
 
     The Newton result is accepted only where it satisfies the KKT conditions (see
     :func:`_newton_two`); every other sample is solved by the exact enumeration
     (:func:`_enumerate_two`). ``newton=False`` enumerates every sample (used by the tests).
+    With ``boundary_beyond`` [N·m], a target projected by more than that (an unreachable one,
+    whose projection lies on the zonotope's boundary and has no finite multiplier, so Newton
+    cannot land there) is solved by :func:`_boundary_two` (issue 13: these were two thirds
+    of the enumerated samples of a knee-balanced sweep); its λ is NaN.
     Returns (a, λ, b1', b2').
     """
     b1p, b2p = _project_two(c, d, b1, b2, lo, hi)
     if newton:
-        a, lam, done = _newton_two(c, d, b1p, b2p, lo, hi)
+        a, lam, done = np.empty_like(c), np.full(c.shape[:-1] + (2,), np.nan), np.zeros(c.shape[0], bool)
+        interior = np.arange(c.shape[0])
+        if boundary_beyond is not None:
+            moved = (np.abs(b1 - b1p) > boundary_beyond) | (np.abs(b2 - b2p) > boundary_beyond)
+            edge = np.flatnonzero(moved)
+            if edge.size:
+                a_e, ok = _boundary_two(c[edge], d[edge], b1p[edge], b2p[edge], lo[edge], hi[edge])
+                a[edge[ok]] = a_e[ok]
+                done[edge[ok]] = True
+            interior = np.flatnonzero(~moved)
+        a_n, lam_n, done_n = _newton_two(c[interior], d[interior], b1p[interior], b2p[interior],
+                                         lo[interior], hi[interior])
+        a[interior], lam[interior], done[interior] = a_n, lam_n, done_n
     else:
         a, lam, done = np.empty_like(c), np.full(c.shape[:-1] + (2,), np.nan), np.zeros(c.shape[0], bool)
     rest = np.flatnonzero(~done)
@@ -472,7 +562,8 @@ def static_optimization(
         k_arm_f = flat_m(k_arm)
         d = k_arm_f * A_f
         bk = flat(k_tgt) - np.sum(k_arm_f * P_f, axis=-1)
-        activation, multiplier, b_proj, bk_proj = _solve_two_equalities(c, d, b, bk, lo_f, hi_f)
+        activation, multiplier, b_proj, bk_proj = _solve_two_equalities(c, d, b, bk, lo_f, hi_f,
+                                                                        boundary_beyond=tolerance)
         projected_ok = (np.abs(b - b_proj) <= tolerance) & (np.abs(bk - bk_proj) <= tolerance)
 
     force = A_f * activation + P_f

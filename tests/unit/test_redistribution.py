@@ -525,3 +525,36 @@ def test_continuous_optimum_is_grid_independent():
         assert r.continuous and r.evaluations > 0
         found.append(r.stiffness)
     assert max(found) - min(found) <= 0.5 and abs(np.mean(found) - 63.4) < 0.5
+
+
+@pytest.mark.parametrize("monoarticular", [True, False])
+def test_boundary_path_equals_exact_enumeration(monoarticular):
+    """Unreachable hip + knee targets (issue 13): the zonotope-boundary solve gives the
+    enumeration's activations (to the enumeration's own tolerance, 1e-10 of the moment scale)
+    and meets the projected targets at least as well; with two monoarticular muscles (knee arm
+    0) the edges of constant knee moment are shared by two parallel generators."""
+    from exotendon._qp import _boundary_two, _enumerate_two, _project_two, _solve_two_equalities
+
+    rng = np.random.default_rng(13)
+    n = 3000
+    A, P, arm, target, kb = _instances(rng, n, True)
+    knee_arm = kb.moment_arm if monoarticular else kb.moment_arm + rng.uniform(0.005, 0.02, (n, 4))
+    c, d = arm * A, knee_arm * A
+    b = target - np.sum(arm * P, axis=-1) + rng.normal(0.0, 80.0, n)
+    bk = kb.target - np.sum(knee_arm * P, axis=-1) + rng.normal(0.0, 80.0, n)
+    lo = np.where(rng.uniform(size=(n, 4)) < 0.1, 0.3, 0.0)   # a few pinned-like narrow boxes
+    hi = np.where(lo > 0.0, 0.3, 1.0)
+    b1p, b2p = _project_two(c, d, b, bk, lo, hi)
+    moved = (np.abs(b - b1p) > 1e-9) | (np.abs(bk - b2p) > 1e-9)
+    assert moved.mean() > 0.3  # the case under test is common here
+    fast = _solve_two_equalities(c, d, b, bk, lo, hi, boundary_beyond=1e-9)
+    exact, _ = _enumerate_two(c[moved], d[moved], b1p[moved], b2p[moved], lo[moved], hi[moved])
+    direct, ok = _boundary_two(c[moved], d[moved], b1p[moved], b2p[moved], lo[moved], hi[moved])
+    assert ok.all()  # no sample left to the enumeration: the boundary solve itself is compared
+    np.testing.assert_allclose(direct, exact, atol=1e-7, rtol=0)
+    np.testing.assert_allclose(fast[0][moved], exact, atol=1e-7, rtol=0)
+    res = lambda a: np.maximum(np.abs(np.sum(c[moved] * a, -1) - b1p[moved]),  # noqa: E731
+                               np.abs(np.sum(d[moved] * a, -1) - b2p[moved]))
+    scale = np.sum((np.abs(c) + np.abs(d))[moved], axis=-1)
+    assert np.all(res(fast[0][moved]) <= 1e-12 * scale + np.maximum(res(exact), 0.0))
+    assert np.all((fast[0] >= lo) & (fast[0] <= hi))
