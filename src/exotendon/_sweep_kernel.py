@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -21,7 +21,7 @@ from . import muscle as _muscle
 from .curves import get_curve_set
 from .errors import ParameterError
 from .numerics import periodic_derivative
-from .redistribution import KneeBalance, redistribute_seed, static_optimization
+from .redistribution import KneeBalance, bounded_seed, static_optimization
 
 __all__ = [
     "ACTIVATION_TOLERANCE",
@@ -159,6 +159,10 @@ class SweepModel:
     provenance: str
     curves_name: str
     roles: MuscleRoles
+    #: J-independent arrays the kernels derive from the model (the seed rule's linearization,
+    #: a = 0 floor and starting a = 1 force), computed on first use and reused by every later
+    #: kernel call on this model (the continuous optimum's one-stiffness sweeps).
+    cache: dict = field(default_factory=dict, repr=False, compare=False)
 
 
 def sweep_model(calibration: Any) -> SweepModel:
@@ -351,11 +355,14 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     arm = model.arm_hip
     flexors = model.roles.flexor_mask
     force = np.broadcast_to(model.base_force, (k,) + model.base_force.shape).copy()
-    lin = _muscle.CompliantLinearization.at(model.lmt, model.vmt, model.arrays, curves=model.curves,
-                                            pennation=model.pennation)
-    with np.errstate(all="ignore"):
-        floor = passive_floor(lin, model)
-        _, high0, _ = force_range(lin, model, model.base_force[None])
+    if "seed" not in model.cache:  # J-independent: once per model
+        lin = _muscle.CompliantLinearization.at(model.lmt, model.vmt, model.arrays, curves=model.curves,
+                                                pennation=model.pennation)
+        with np.errstate(all="ignore"):
+            floor = passive_floor(lin, model)
+            _, high0, _ = force_range(lin, model, model.base_force[None])
+        model.cache["seed"] = (lin, floor, high0)
+    lin, floor, high0 = model.cache["seed"]
     low = np.broadcast_to(floor, force.shape)
     high = np.broadcast_to(high0, force.shape).copy()
     rows = np.flatnonzero(np.any(m_j != 0.0, axis=-1))
@@ -364,16 +371,19 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     branch = np.zeros((k, n), dtype=np.int8)
     change = np.zeros(k)
     iterations = 0
+    base_first = np.broadcast_to(model.base_moment[:, None, :], (base.shape[1], 1, n))  # (M, 1, N)
+    low_moment_first = np.moveaxis(arm * floor, 0, 0)[:, None, :]  # J-independent (M, 1, N)
     for iterations in range(1, SEED_MAX_ITERATIONS + 1):
-        red = redistribute_seed(base, m_j[rows], max_isometric_force=fmax, flexor_mask=flexors,
-                                moment_range=(np.moveaxis(arm * low[rows], -1, -2),
-                                              np.moveaxis(arm * high[rows], -1, -2)))
-        new_moment = np.moveaxis(red.muscle_moments, -1, -2)  # (R, M, N)
+        # the bounded rule on muscles-first views of the rows (kernel entry: no checks, no copies)
+        new_first, short_rows, _, _, branch_rows = bounded_seed(
+            base_first, m_j[rows], np.broadcast_to(low_moment_first, (base.shape[1], rows.size, n)),
+            np.moveaxis(arm * high[rows], 1, 0), flexors)
+        new_moment = np.moveaxis(new_first, 0, 1)  # (R, M, N)
         # F = M_new / arm, written relative to the calibration so that J = 0 is exact
         new_force = model.base_force + (new_moment - model.base_moment) / arm
         change[rows] = np.max(np.abs(new_force - force[rows]), axis=(-2, -1))
         force[rows], moment[rows] = new_force, new_moment
-        shortfall[rows], branch[rows] = red.shortfall, red.branch
+        shortfall[rows], branch[rows] = short_rows, branch_rows
         if rows.size == 0:
             break
         with np.errstate(all="ignore"):

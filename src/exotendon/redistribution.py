@@ -60,6 +60,7 @@ __all__ = [
     "SEED_NO_FLEXOR_DEMAND",
     "SeedRedistribution",
     "redistribute_seed",
+    "bounded_seed",
     "KneeBalance",
     "StaticOptimizationResult",
     "static_optimization",
@@ -270,11 +271,11 @@ def redistribute_seed(
     )
 
 
-def _water_fill(amount: np.ndarray, weights: np.ndarray, room: np.ndarray) -> np.ndarray:
-    """Share ``amount`` (...) ≥ 0 among the muscles in proportion to ``weights`` (M, ...) ≥ 0, each
-    capped at its ``room`` (M, ...) ≥ 0; a capped muscle's excess goes to the others in their
-    proportions (at most M rounds, vectorized over the samples). Muscles FIRST here (sums over
-    muscles are then sums of M contiguous slabs). Returns the shares (M, ...);
+def _water_fill(amount: np.ndarray, weights: np.ndarray, room: np.ndarray, rounds: int | None = None) -> np.ndarray:
+    """Share ``amount`` (...) ≥ 0 among the muscles in proportion to ``weights`` (G, ...) ≥ 0, each
+    capped at its ``room`` (G, ...) ≥ 0; a capped muscle's excess goes to the others in their
+    proportions (at most ``rounds`` rounds, default G; vectorized over the samples). Muscles FIRST
+    here (sums over muscles are then sums of G contiguous slabs). Returns the shares (G, ...);
     Σ shares = min(amount, Σ room over the muscles of positive weight)."""
     given = np.zeros(room.shape)
     amount = np.asarray(amount, dtype=float)
@@ -282,7 +283,7 @@ def _water_fill(amount: np.ndarray, weights: np.ndarray, room: np.ndarray) -> np
     if not np.any(left > 0.0):
         return given
     open_ = (weights > 0.0) & (room > 0.0)
-    for _ in range(room.shape[0]):  # rounds over the muscles, not a loop over samples
+    for _ in range(room.shape[0] if rounds is None else rounds):  # rounds, not a loop over samples
         w = np.where(open_, weights, 0.0)
         w_sum = w.sum(axis=0)
         scale = np.where(w_sum > 0.0, left / np.where(w_sum > 0.0, w_sum, 1.0), 0.0)
@@ -319,44 +320,83 @@ def _bounded_seed(base, m_j, mask, moment_range) -> SeedRedistribution:
     low, high = (muscle_array(x, name, n_muscles) for x, name in
                  zip(moment_range, ("moment_range[0]", "moment_range[1]")))
     lead = base.shape[:-1]
-    first = (n_muscles,) + lead
 
     def muscles_first(x):
-        return np.ascontiguousarray(np.moveaxis(np.broadcast_to(x, lead + (n_muscles,)), -1, 0))
+        return np.moveaxis(np.broadcast_to(x, lead + (n_muscles,)), -1, 0)
 
-    q, h, b = muscles_first(low), muscles_first(high), muscles_first(base)
-    flex = np.asarray(mask, dtype=bool).reshape((n_muscles,) + (1,) * len(lead))
-    ext = ~flex
+    new, shortfall, flexor_demand, extra, branch = bounded_seed(
+        muscles_first(base), m_j, muscles_first(low), muscles_first(high), mask)
+    return SeedRedistribution(
+        muscle_moments=np.moveaxis(new, 0, -1),
+        spring_moment=np.array(m_j),
+        flexor_demand=flexor_demand,
+        extensor_extra=extra,
+        branch=branch,
+        biological_moment=new.sum(axis=0),
+        shortfall=shortfall,
+    )
+
+
+def bounded_seed(base: np.ndarray, m_j: np.ndarray, low: np.ndarray, high: np.ndarray,
+                 flexor_mask: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The bounded seed rule of :func:`redistribute_seed` (``moment_range`` given) on MUSCLES-FIRST
+    arrays, without input checks: the stiffness sweep's kernel entry (inputs already checked).
+
+    ``base``, ``low``, ``high`` (M, ...) are the baseline moments and the moments at a = 0 and
+    a = 1 [N·m] (any strides; e.g. ``np.moveaxis(x, -2, 0)`` of a ``(K, M, N)`` array),
+    ``m_j`` (...) the spring moment, ``flexor_mask`` (M,) bool. Each muscle group is computed on
+    its own slabs only (the rule never moves a flexor's moment into an extensor's). Returns
+    ``(new (M, ...), shortfall, flexor_demand, extensor_extra, branch)``, the fields of
+    :class:`SeedRedistribution`.
+
+    Examples
+    --------
+    >>> base = np.array([[30.0], [10.0], [-5.0], [-15.0]])      # (M, 1)
+    >>> q = np.array([[5.0], [2.0], [0.0], [0.0]])
+    >>> h = np.array([[60.0], [40.0], [-20.0], [-30.0]])
+    >>> new, shortfall, *_ = bounded_seed(base, np.array([90.0]), q, h, FLEXOR_MASK)
+    >>> new[:, 0].tolist(), shortfall.tolist()
+    ([5.0, 2.0, -20.0, -30.0], [-27.0])
+    """
+    n_muscles = base.shape[0]
+    mask = np.asarray(flexor_mask, dtype=bool)
+    fi, ei = np.flatnonzero(mask), np.flatnonzero(~mask)
+    q, h, b = low, high, base
     lo, hi = np.minimum(q, h), np.maximum(q, h)
     current = np.clip(b, lo, hi)
     # a baseline outside its range by round-off only is inside (no clipping, no shortfall)
     current = np.where(np.abs(current - b) <= _UNMET * (1.0 + np.abs(b)), b, current)
+    m_j = np.asarray(m_j, dtype=float)
     pos = np.maximum(m_j, 0.0)
     neg = np.maximum(-m_j, 0.0)
-    active_flex = np.where(flex, np.maximum(current - q, 0.0), 0.0)  # u_i ≥ 0
+    cur_f, q_f = current[fi], q[fi]
+    active_flex = np.maximum(cur_f - q_f, 0.0)  # u_i ≥ 0 (flexors)
     t = active_flex.sum(axis=0)
     absorbed = np.minimum(pos, t)
     fraction = np.where(t > 0.0, absorbed / np.where(t > 0.0, t, 1.0), 0.0)
-    new = current - active_flex * fraction
+    new_f = cur_f - active_flex * fraction
     # extensors: extra extension R, water-filled up to a = 1
     rest = pos - absorbed
-    ext_active = np.where(ext, np.maximum(q - current, 0.0), 0.0)
-    ext_capacity = np.where(ext, np.maximum(q - h, 0.0), 0.0)
+    cur_e, q_e = current[ei], q[ei]
+    ext_active = np.maximum(q_e - cur_e, 0.0)
+    ext_capacity = np.maximum(q_e - h[ei], 0.0)
     has_active = ext_active.sum(axis=0) > 0.0
-    room_ext = np.where(ext, np.maximum(current - lo, 0.0), 0.0)
-    taken = _water_fill(rest, np.where(has_active, ext_active, ext_capacity), room_ext)
+    room_ext = np.maximum(cur_e - lo[ei], 0.0)
+    taken = _water_fill(rest, np.where(has_active, ext_active, ext_capacity), room_ext, n_muscles)
     # what the active extensors cannot take goes to any extensor with room, by capacity
-    taken += _water_fill(np.maximum(rest - taken.sum(axis=0), 0.0), ext_capacity, room_ext - taken)
-    new -= taken
+    taken += _water_fill(np.maximum(rest - taken.sum(axis=0), 0.0), ext_capacity, room_ext - taken, n_muscles)
+    new_e = cur_e - taken
     # a negative spring moment: the flexors add flexion up to a = 1
-    added = np.zeros(first)
+    added = np.zeros(new_f.shape)
     if np.any(neg > 0.0):
-        flex_capacity = np.where(flex, np.maximum(h - q, 0.0), 0.0)
+        flex_capacity = np.maximum(h[fi] - q_f, 0.0)
         has_flex = t > 0.0
-        room_flex = np.where(flex, np.maximum(hi - new, 0.0), 0.0)
-        added = _water_fill(neg, np.where(has_flex, active_flex, flex_capacity), room_flex)
-        added += _water_fill(np.maximum(neg - added.sum(axis=0), 0.0), flex_capacity, room_flex - added)
-        new += added
+        room_flex = np.maximum(hi[fi] - new_f, 0.0)
+        added = _water_fill(neg, np.where(has_flex, active_flex, flex_capacity), room_flex, n_muscles)
+        added += _water_fill(np.maximum(neg - added.sum(axis=0), 0.0), flex_capacity, room_flex - added, n_muscles)
+        new_f += added
+    new = np.empty(current.shape)
+    new[fi], new[ei] = new_f, new_e
     # unmet parts, exactly 0 when the water-filling gave everything (round-off removed)
     extra = taken.sum(axis=0)
     unmet_ext = rest - extra
@@ -366,15 +406,7 @@ def _bounded_seed(base, m_j, mask, moment_range) -> SeedRedistribution:
     shortfall = np.sum(b - current, axis=0) - unmet_ext + unmet_flex
     branch = np.where(t <= 0.0, SEED_NO_FLEXOR_DEMAND,
                       np.where(pos <= t, SEED_FLEXORS_ABSORB, SEED_EXTENSORS_RESIST)).astype(np.int8)
-    return SeedRedistribution(
-        muscle_moments=np.moveaxis(new, 0, -1),
-        spring_moment=np.array(m_j),
-        flexor_demand=t,
-        extensor_extra=extra,
-        branch=branch,
-        biological_moment=new.sum(axis=0),
-        shortfall=shortfall,
-    )
+    return new, shortfall, t, extra, branch
 
 
 # ============================================================================ MDC
