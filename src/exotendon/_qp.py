@@ -119,6 +119,12 @@ class StaticOptimizationResult:
         freeze_arrays(self)
 
 
+def _clip(x, lo, hi):
+    """np.clip(x, lo, hi) for lo ≤ hi with array bounds (the same values, NaN kept; faster)."""
+    out = np.maximum(x, lo)
+    return np.minimum(out, hi, out=out)
+
+
 def _solve_one_equality(c, b, lo, hi):
     """Exact min ½|a|² s.t. c·a = b', lo ≤ a ≤ hi, with b' = b projected on the reachable range.
 
@@ -137,7 +143,9 @@ def _solve_one_equality(c, b, lo, hi):
     # Placeholder breakpoints (c_i = 0) at 0: an extra breakpoint only refines the partition.
     breaks = np.concatenate([np.where(nonzero, lo / safe_c, 0.0), np.where(nonzero, hi / safe_c, 0.0)], axis=-1)
     breaks.sort(axis=-1)
-    a_at = np.clip(breaks[:, :, None] * c[:, None, :], lo[:, None, :], hi[:, None, :])
+    a_at = breaks[:, :, None] * c[:, None, :]
+    np.maximum(a_at, lo[:, None, :], out=a_at)  # clip, in place (np.clip is slower, same values)
+    np.minimum(a_at, hi[:, None, :], out=a_at)
     g_at = np.einsum("skm,sm->sk", a_at, c)
     k = np.count_nonzero(g_at < b_proj[:, None], axis=-1)
     k = np.clip(k, 1, 2 * n_muscles - 1)
@@ -147,10 +155,10 @@ def _solve_one_equality(c, b, lo, hi):
     x = mid[:, None] * c
     free = (x > lo) & (x < hi)
     alpha = np.sum(np.where(free, c * c, 0.0), axis=-1)
-    beta = np.sum(np.where(free, 0.0, c * np.clip(x, lo, hi)), axis=-1)
+    beta = np.sum(np.where(free, 0.0, c * _clip(x, lo, hi)), axis=-1)
     safe_alpha = np.where(alpha > 0.0, alpha, 1.0)
     lam = np.where(alpha > 0.0, (b_proj - beta) / safe_alpha, mid)
-    a = np.clip(lam[:, None] * c, lo, hi)
+    a = _clip(lam[:, None] * c, lo, hi)
     # At (or beyond) the ends of the reachable range the solution is the bound solution itself
     # (the λ → ±∞ limit), set exactly rather than through λ.
     zero_clip = np.clip(0.0, lo, hi)
@@ -251,7 +259,7 @@ def _newton_two(c, d, b1, b2, lo, hi, n_iter=_NEWTON_ITERATIONS):
         cs, ds, los, his = c[todo], d[todo], lo[todo], hi[todo]
         l1, l2 = lam[todo, 0], lam[todo, 1]
         x = l1[:, None] * cs + l2[:, None] * ds
-        a = np.clip(x, los, his)
+        a = _clip(x, los, his)
         r1 = b1[todo] - np.sum(cs * a, -1)
         r2 = b2[todo] - np.sum(ds * a, -1)
         done = np.maximum(np.abs(r1), np.abs(r2)) <= eq_tol[todo]
@@ -267,7 +275,7 @@ def _newton_two(c, d, b1, b2, lo, hi, n_iter=_NEWTON_ITERATIONS):
         p11, p12, p22, _ = _pinv2(g11 + mu * g11a[todo], g12 + mu * g12a[todo], g22 + mu * g22a[todo])
         lam[todo, 0] += p11 * r1 + p12 * r2
         lam[todo, 1] += p12 * r1 + p22 * r2
-    a = np.clip(lam[:, :1] * c + lam[:, 1:] * d, lo, hi)
+    a = _clip(lam[:, :1] * c + lam[:, 1:] * d, lo, hi)
     return a, lam, converged
 
 

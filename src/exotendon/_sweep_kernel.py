@@ -551,8 +551,10 @@ def static_optimization_kernel(
                 # between the extensors with a factor ≈ −0.9 on the default calibration)
                 coef_a[rows] += RELAXATION * (active[keep] - coef_a[rows])
                 coef_p[rows] += RELAXATION * (passive[keep] - coef_p[rows])
-                coef_a[rows] = np.where(np.isfinite(pin_a[rows]), pin_a[rows], coef_a[rows])
-                coef_p[rows] = np.where(np.isfinite(pin_p[rows]), pin_p[rows], coef_p[rows])
+                held = rows[pinned[rows]]  # the pinned muscles keep their linearization
+                if held.size:
+                    coef_a[held] = np.where(np.isfinite(pin_a[held]), pin_a[held], coef_a[held])
+                    coef_p[held] = np.where(np.isfinite(pin_p[held]), pin_p[held], coef_p[held])
                 res, f_rows = solve(rows, coef_a[rows], coef_p[rows])
                 force[rows] = f_rows
                 activation[rows] = res.activation
