@@ -1,56 +1,149 @@
-"""Benchmark of :func:`exotendon.stiffness_sweep.sweep` on the default calibration (SPEC §6).
+"""Benchmark of the stiffness sweep (issue 13): its kernels and :func:`exotendon.stiffness_sweep.sweep`.
 
-Prints the wall and CPU time of 101 and 1001 stiffnesses (0–1000 N·m/rad) in both
-redistribution modes (best of ``REPEATS``; on a shared machine the CPU time is the steadier
-figure) and the load average. Targets on 2 cores: 1001 stiffnesses < 0.2 s (seed) and < 1 s
-(static optimization). Run: ``python benchmarks/bench_sweep.py [--profile]``.
+For 101 and 1001 stiffnesses (0–1000 N·m/rad) in the three redistributions (``seed``,
+``static_optimization`` with the compliant tendon, and the same with ``knee_balance``) it times
+
+* the kernel alone (``_sweep_kernel.seed_kernel`` / ``static_optimization_kernel``: the
+  redistribution, the compliant fixed point and the final inverse dynamics), and
+* the whole ``sweep()`` (kernel + continuous optimum + Dataset assembly),
+
+on a FIXED calibration (tests/data/sweep_calibration.json, the default calibration of main
+3269cb8, so the figures do not move with calibration changes; ``--calibrate`` uses a fresh
+``calibrate(load_gait())`` instead). The model is built once per process; only the solve is timed.
+
+Beside each figure, measured in the same run with the repeats interleaved:
+
+* the PREVIOUS implementation (``--previous REV``, default main before issue 13, extracted with
+  ``git archive`` and run in its own worker process; ``--previous ''`` leaves it out) and the
+  ratio previous / current;
+* a plain NumPy pass over the same arrays: one compliant inverse dynamics
+  (:func:`exotendon.muscle.inverse_dynamics`) of the (K, M, N) block, and the ratio
+  sweep / pass (what the sweep costs in units of one pass over its result).
+
+CPU time (the steadier figure on a shared machine); min and median of ``--repeats``.
+Targets (issue 13, 2 cores, 1001 stiffnesses): kernel ≤ 20 ms (seed), ≤ 50 ms (static
+optimization), ≤ 100 ms (knee-balanced).
+
+Run: ``python benchmarks/bench_sweep.py [--repeats 5] [--previous REV] [--profile]``.
 """
 
 from __future__ import annotations
 
+import argparse
 import cProfile
-import os
+import dataclasses
+import json
 import pstats
 import sys
-import time
+from pathlib import Path
 
 import numpy as np
 
-from exotendon.calibration import calibrate
-from exotendon.gait import load_gait
-from exotendon.stiffness_sweep import sweep
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _interleave import DEFAULT_PREVIOUS, ROOT, load_line, run, serve, stats  # noqa: E402
 
-REPEATS = 5
-TARGETS = {"seed": 0.2, "static_optimization": 1.0}  # s for 1001 stiffnesses (2 cores)
+SIZES = (101, 1001)
+MODES = {"seed": {"redistribution": "seed"},
+         "static_optimization": {"redistribution": "static_optimization"},
+         "knee_balance": {"redistribution": "static_optimization", "knee_balance": True}}
+TARGETS = {"seed": 0.020, "static_optimization": 0.050, "knee_balance": 0.100}  # s, kernel, K = 1001
+DATA = ROOT / "tests" / "data"
 
 
-def main(profile: bool = False) -> None:
-    print("load average (1, 5, 15 min):", " ".join(f"{x:.2f}" for x in os.getloadavg()))
-    t0 = time.perf_counter()
-    cal = calibrate(load_gait())
-    print(f"calibration (default): {time.perf_counter() - t0:.1f} s, tendon={cal.settings.tendon}")
-    for mode in ("seed", "static_optimization"):
-        for n in (101, 1001):
-            grid = np.linspace(0.0, 1000.0, n)
-            best = best_cpu = np.inf
-            for _ in range(REPEATS):
-                t, c = time.perf_counter(), time.process_time()
-                ds = sweep(cal, grid, redistribution=mode)
-                best = min(best, time.perf_counter() - t)
-                best_cpu = min(best_cpu, time.process_time() - c)
-            note = f"(target < {TARGETS[mode]} s)" if n == 1001 else ""
-            print(
-                f"{mode:20s} K={n:5d}: wall {best:7.3f} s  cpu {best_cpu:7.3f} s  "
-                f"iterations={ds.attrs['iterations']:3d}  "
-                f"J_opt={float(ds['optimal_stiffness']):7.2f} N·m/rad {note}"
-            )
-        if profile:
+def fixed_calibration():
+    """The stored calibration with its stored time series (the sweep's only inputs)."""
+    import xarray as xr
+
+    from exotendon.calibration.results import Calibration
+
+    cal = Calibration.load(DATA / "sweep_calibration.json")
+    ts = json.loads((DATA / "sweep_calibration_timeseries.json").read_text())
+    stored = xr.Dataset({k: (("muscle", "cycle"), v) for k, v in ts.items()})
+    return dataclasses.replace(cal, timeseries=stored)
+
+
+def cases(calibrate_fresh: bool = False) -> dict:
+    """name → callable; the calibration and the sweep model are built here, once."""
+    from exotendon import _sweep_kernel as kernel
+    from exotendon import muscle
+    from exotendon.spring import LinearTorsionalSpring
+    from exotendon.stiffness_sweep import sweep
+
+    if calibrate_fresh:
+        from exotendon.calibration import calibrate
+        from exotendon.gait import load_gait
+
+        cal = calibrate(load_gait())
+    else:
+        cal = fixed_calibration()
+    model = kernel.sweep_model(cal)
+    out = {}
+    for n in SIZES:
+        grid = np.linspace(0.0, 1000.0, n)
+        m_j = np.asarray(LinearTorsionalSpring().moment(model.hip, grid), dtype=float)  # eq. 20, θe = 0
+        force = np.broadcast_to(model.base_force, (n,) + model.base_force.shape)
+        out[f"numpy:{n}"] = (lambda f=force: muscle.inverse_dynamics(
+            model.lmt, f, model.arrays, stride_time=model.stride_time, curves=model.curves,
+            tendon=model.tendon, pennation=model.pennation, mtu_velocity=model.vmt))
+        for mode, kw in MODES.items():
+            if mode == "seed":
+                out[f"{mode}:{n}:kernel"] = lambda m=m_j: kernel.seed_kernel(model, m)
+            else:
+                out[f"{mode}:{n}:kernel"] = (lambda m=m_j, kb=kw.get("knee_balance", False):
+                                             kernel.static_optimization_kernel(
+                                                 model, m, knee_balance=kb, max_iterations=50, tolerance=1e-2))
+            out[f"{mode}:{n}:sweep"] = lambda g=grid, kw=kw: sweep(cal, g, **kw)
+    return out
+
+
+def _ms(x: float) -> str:
+    return f"{x * 1e3:9.1f}" if np.isfinite(x) else "        –"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--previous", default=DEFAULT_PREVIOUS, help="git revision to compare with ('' = none)")
+    parser.add_argument("--calibrate", action="store_true", help="a fresh default calibration, not the stored one")
+    parser.add_argument("--profile", action="store_true", help="cProfile of the current kernels at K = 1001")
+    parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    extra = ["--calibrate"] if args.calibrate else []
+    if args.worker:
+        serve(lambda: cases(args.calibrate))
+        return
+    print(load_line())
+    names = [f"numpy:{n}" for n in SIZES]
+    names += [f"{m}:{n}:{part}" for m in MODES for n in SIZES for part in ("kernel", "sweep")]
+    result = run(Path(__file__), names, repeats=args.repeats, previous=args.previous or None, extra=extra)
+    has_prev = any("previous" in v for v in result.values())
+    print(f"CPU time [ms], min / median of {args.repeats} interleaved repeats; calibration: "
+          f"{'fresh default' if args.calibrate else 'stored (tests/data)'}"
+          + (f"; previous = {args.previous}" if has_prev else ""))
+    print(f"{'case':34s} {'current':>19s} {'previous':>19s} {'prev/cur':>9s} {'÷ NumPy pass':>13s}  target")
+    for n in SIZES:
+        pass_min, pass_med = stats(result[f"numpy:{n}"]["current"])
+        print(f"{'NumPy pass (inverse dynamics) K=' + str(n):34s} {_ms(pass_min)} {_ms(pass_med)}")
+        for mode in MODES:
+            for part in ("kernel", "sweep"):
+                name = f"{mode}:{n}:{part}"
+                cur = stats(result[name]["current"])
+                prev = stats(result[name].get("previous", []))
+                ratio = prev[1] / cur[1] if has_prev else float("nan")
+                target = (f"≤ {TARGETS[mode] * 1e3:.0f} ms {'met' if cur[1] <= TARGETS[mode] else 'NOT met'}"
+                          if part == "kernel" and n == 1001 else "")
+                print(f"{mode + ' ' + part + ' K=' + str(n):34s} {_ms(cur[0])} {_ms(cur[1])} {_ms(prev[0])} "
+                      f"{_ms(prev[1])} {ratio:8.1f}x {cur[1] / pass_med:12.1f}x  {target}")
+    if args.profile:
+        table = cases(args.calibrate)
+        for mode in MODES:
             prof = cProfile.Profile()
             prof.enable()
-            sweep(cal, np.linspace(0.0, 1000.0, 1001), redistribution=mode)
+            table[f"{mode}:1001:kernel"]()
             prof.disable()
-            pstats.Stats(prof).sort_stats("cumulative").print_stats(15)
+            print(f"--- profile: {mode} kernel, K = 1001")
+            pstats.Stats(prof).sort_stats("tottime").print_stats(12)
 
 
 if __name__ == "__main__":
-    main(profile="--profile" in sys.argv)
+    main()
