@@ -17,7 +17,7 @@ from .muscle import tendon_energy
 from .numerics import cycle_integral, optimal_stiffness, periodic_derivative, positive_negative_net
 from .redistribution import MDC_WINDOW, mdc, mdc_window_mean
 
-__all__ = ["WORK_LABELS", "assemble_dataset"]
+__all__ = ["WORK_LABELS", "assemble_dataset", "optimum_variables"]
 
 #: Labels of the ``work`` dimension.
 WORK_LABELS: tuple[str, ...] = ("positive", "negative", "net")
@@ -215,23 +215,7 @@ def assemble_dataset(
             dims_kn, out["branch"], "1",
             "seed rule branch: 0 flexors absorb, 1 extensors resist, 2 no flexor demand", dtype=np.int8,
         )
-    data["optimal_stiffness"] = xr.Variable(
-        (), opt.stiffness,
-        {
-            "units": "N·m/rad",
-            "long_name": "stiffness of least total metabolic energy (continuous bounded search)",
-            "metabolic_energy": opt.energy,
-            "grid_stiffness": float(grid[opt.grid_index]),
-            "refined": int(opt.refined),
-            "continuous": int(opt.continuous),
-            "evaluations": int(opt.evaluations),
-            "feasible_fraction": feasible_fraction,
-        },
-    )
-    data["optimal_feasible_fraction"] = xr.Variable(
-        (), feasible_fraction,
-        {"units": "1", "long_name": "fraction of cycle samples feasible at the optimal stiffness"},
-    )
+    data.update(optimum_variables(grid, opt, feasible_fraction))
     coords = {
         "stiffness": ("stiffness", grid, {"units": "N·m/rad", "long_name": "EET stiffness J"}),
         "muscle": ("muscle", list(model.roles.names)),
@@ -245,3 +229,26 @@ def assemble_dataset(
                          {"long_name": "muscle crosses the knee"}),
     }
     return xr.Dataset(data, coords=coords)
+
+
+def optimum_variables(grid: np.ndarray, opt: Any, feasible_fraction: float) -> dict[str, xr.Variable]:
+    """``optimal_stiffness`` (with the optimum's attributes) and ``optimal_feasible_fraction``."""
+    return {
+        "optimal_stiffness": xr.Variable(
+            (), opt.stiffness,
+            {
+                "units": "N·m/rad",
+                "long_name": "stiffness of least total metabolic energy (continuous bounded search)",
+                "metabolic_energy": opt.energy,
+                "grid_stiffness": float(grid[opt.grid_index]),
+                "refined": int(opt.refined),
+                "continuous": int(opt.continuous),
+                "evaluations": int(opt.evaluations),
+                "feasible_fraction": feasible_fraction,
+            },
+        ),
+        "optimal_feasible_fraction": xr.Variable(
+            (), feasible_fraction,
+            {"units": "1", "long_name": "fraction of cycle samples feasible at the optimal stiffness"},
+        ),
+    }

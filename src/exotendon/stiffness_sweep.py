@@ -115,7 +115,7 @@ import xarray as xr
 
 from ._fields import check_fields, choice, flag, integer, quantity
 from ._json import to_jsonable
-from ._sweep_dataset import assemble_dataset
+from ._sweep_dataset import assemble_dataset, optimum_variables
 from ._sweep_kernel import (
     ACTIVATION_TOLERANCE,
     BALANCE_TOLERANCE,
@@ -154,6 +154,8 @@ __all__ = [
     "sweep_optimum",
     "tendon_energy",
     "sweep",
+    "SweepChunks",
+    "CHUNK_CELLS",
     "ProgressCallback",
     "SWEEP_STAGES",
 ]
@@ -358,48 +360,122 @@ def sweep(
     >>> ds["assistance_moment"].max("cycle").round(1).values.tolist()  # J x 17.5° peak extension
     [0.0, 30.6, 61.2]
     """
-    base, grid = _resolve(settings, stiffness, {"redistribution": redistribution, "knee_balance": knee_balance})
-    family = _spring(spring, engagement_angle)
-    redistribution, knee_balance = base.redistribution, base.knee_balance
-    max_iterations, tolerance = base.max_iterations, base.tolerance
-    report = Reporter(progress, SWEEP_STAGES[redistribution])
-    model = sweep_model(calibration)
+    plan = SweepChunks(calibration, settings, stiffness=stiffness, spring=spring, redistribution=redistribution,
+                       engagement_angle=engagement_angle, knee_balance=knee_balance, progress=progress)
+    full: dict[str, np.ndarray] = {}
+    first = None
+    for where, part in plan:  # chunks of stiffnesses, written into the result's own arrays
+        if first is None:
+            first = part
+            full = {name: np.empty((plan.grid.size,) + v.shape[1:], dtype=v.dtype)
+                    for name, v in part.variables.items() if v.dims[:1] == ("stiffness",)}
+        for name, values in full.items():
+            values[where] = part.variables[name].values
+    data = {name: xr.Variable(v.dims, full[name] if name in full else v.data, v.attrs)
+            for name, v in first.variables.items() if name not in first.coords}
+    data.update(plan.finish())
+    coords = {"stiffness": xr.Variable(("stiffness",), plan.grid, first["stiffness"].attrs)}
+    coords.update({name: first.coords[name].variable for name in first.coords if name != "stiffness"})
+    ds = xr.Dataset(data, coords=coords, attrs=plan.attrs())
+    plan.report("work and metabolic assembly", 1.0)
+    return ds
 
-    # J = 0 is always computed (reference of metabolic_change_percent); dropped afterwards
-    has_zero = bool(grid[0] == 0.0)
-    work_grid = grid if has_zero else np.concatenate([[0.0], grid])
-    m_j = np.asarray(family.moment(model.hip, work_grid), dtype=float)
-    energy_j = np.asarray(family.energy(model.hip, work_grid), dtype=float)
-    report("setup", 1.0)
 
-    def run(moments, reporter=no_report):
-        if redistribution == "seed":
-            return seed_kernel(model, moments, reporter)
+#: Stiffness × sample × muscle cells of one chunk of :class:`SweepChunks` (2¹⁵: about 0.26 MB per
+#: (K, M, N) array; the kernels' temporaries then stay a small share of the result, issue 13).
+CHUNK_CELLS = 2 ** 15
+
+
+class SweepChunks:
+    """The sweep of :func:`sweep` computed in chunks of stiffnesses (same arguments as it).
+
+    Iterating yields ``(slice of the grid, Dataset of those stiffnesses)``; each chunk holds at
+    most ``max_cells`` stiffness × sample × muscle cells (default :data:`CHUNK_CELLS`) and is
+    computed with J = 0 as its first row (the kernels need it; the rows are independent, so the
+    answers do not depend on the chunking). After the iteration, :meth:`finish` gives the
+    continuous optimum's variables and :meth:`attrs` the Dataset attributes: :func:`sweep`
+    gathers the chunks in memory, :func:`exotendon.study.files.write_results` can stream them
+    to a NetCDF file for a grid too large for memory.
+    """
+
+    def __init__(self, calibration: Any, settings: SweepSettings | Any = None, *, stiffness: Any = None,
+                 spring: Spring | None = None, redistribution: str | None = None,
+                 engagement_angle: float | None = None, knee_balance: bool | None = None,
+                 progress: ProgressCallback | None = None, max_cells: int = CHUNK_CELLS) -> None:
+        base, grid = _resolve(settings, stiffness, {"redistribution": redistribution, "knee_balance": knee_balance})
+        self.settings, self.grid = base, grid
+        self.family = _spring(spring, engagement_angle)
+        self.report = Reporter(progress, SWEEP_STAGES[base.redistribution])
+        self.calibration = calibration
+        self.model = sweep_model(calibration)
+        rows = max(1, int(max_cells) // (self.model.lmt.size))
+        self.slices = [slice(i, min(i + rows, grid.size)) for i in range(0, grid.size, rows)]
+        self.totals = np.empty(grid.size)
+        self.feasible = np.empty(grid.size)
+        self.reference = math.nan
+        self.iterations = 0
+        self.report("setup", 1.0)
+
+    def run(self, moments: np.ndarray, reporter: Callable[[str, float], None] = no_report) -> dict[str, Any]:
+        """The kernel of the redistribution on spring moments (K, N) whose first row is J = 0."""
+        s = self.settings
+        if s.redistribution == "seed":
+            return seed_kernel(self.model, moments, reporter)
         return static_optimization_kernel(
-            model, moments, knee_balance=bool(knee_balance), max_iterations=int(max_iterations),
-            tolerance=float(tolerance), report=reporter,
+            self.model, moments, knee_balance=bool(s.knee_balance), max_iterations=int(s.max_iterations),
+            tolerance=float(s.tolerance), report=reporter,
         )
 
-    out = run(m_j, report)
-    sl = slice(0, None) if has_zero else slice(1, None)
-    optimum = continuous_optimum(model, family, run, grid, out)
-    ds = assemble_dataset(model, grid, work_grid, sl, m_j, energy_j, out, optimum)
-    ds.attrs.update(
-        {
+    def __iter__(self):
+        model, family = self.model, self.family
+        single = len(self.slices) == 1
+        for i, where in enumerate(self.slices):
+            grid = self.grid[where]
+            # J = 0 is always computed (reference of metabolic_change_percent); dropped afterwards
+            has_zero = bool(grid[0] == 0.0)
+            work_grid = grid if has_zero else np.concatenate([[0.0], grid])
+            m_j = np.asarray(family.moment(model.hip, work_grid), dtype=float)
+            energy_j = np.asarray(family.energy(model.hip, work_grid), dtype=float)
+            out = self.run(m_j, self.report if single else no_report)
+            sl = slice(0, None) if has_zero else slice(1, None)
+            total = cycle_integral(np.asarray(out["state"].metabolic_power), model.stride_time).sum(axis=-1)
+            self.reference = float(total[0])
+            self.totals[where] = total[sl]
+            self.feasible[where] = np.mean(out["feasible"][sl], axis=-1)
+            self.iterations = max(self.iterations, int(out["iterations"]))
+            part = assemble_dataset(model, grid, work_grid, sl, m_j, energy_j, out,
+                                    (OptimalStiffness(math.nan, math.nan, 0, False), math.nan))
+            del out
+            if not single:
+                self.report("redistribution", (i + 1) / len(self.slices))
+            yield where, part
+        if not single:
+            self.report("fiber state", 1.0)
+
+    def finish(self) -> dict[str, xr.Variable]:
+        """``optimal_stiffness`` and ``optimal_feasible_fraction`` (after the iteration)."""
+        opt, feasible = continuous_optimum(self.model, self.family, self.run, self.grid, self.totals,
+                                           self.reference, self.feasible)
+        return optimum_variables(self.grid, opt, feasible)
+
+    def attrs(self) -> dict[str, Any]:
+        """The Dataset attributes (after the iteration)."""
+        s, family, model, calibration = self.settings, self.family, self.model, self.calibration
+        return {
             "exotendon_version": _version(),
-            "redistribution": redistribution,
+            "redistribution": s.redistribution,
             "engagement_angle": float(getattr(family, "engagement_angle", 0.0)),
             "spring": str(getattr(family, "dataset_label", type(family).__name__)),
-            "knee_balance": int(bool(knee_balance)),
+            "knee_balance": int(bool(s.knee_balance)),
             "curves": model.curves_name,
             "tendon": model.tendon,
             "pennation": model.pennation,
             "model_mass": model.model_mass,
             "stride_time": model.stride_time,
             "provenance": model.provenance,
-            "iterations": int(out["iterations"]),
-            "max_iterations": int(max_iterations),
-            "consistency_tolerance": float(tolerance),
+            "iterations": int(self.iterations),
+            "max_iterations": int(s.max_iterations),
+            "consistency_tolerance": float(s.tolerance),
             "mdc_window": json.dumps(list(MDC_WINDOW)),
             "parameters": json.dumps(
                 {
@@ -408,31 +484,29 @@ def sweep(
                     "settings": to_jsonable(calibration.settings),
                     "step_h": to_jsonable(getattr(calibration, "step_h", None)),
                     "sweep": {
-                        "redistribution": redistribution,
+                        "redistribution": s.redistribution,
                         "engagement_angle": float(getattr(family, "engagement_angle", 0.0)),
-                        "knee_balance": bool(knee_balance),
-                        "max_iterations": int(max_iterations),
-                        "consistency_tolerance": float(tolerance),
+                        "knee_balance": bool(s.knee_balance),
+                        "max_iterations": int(s.max_iterations),
+                        "consistency_tolerance": float(s.tolerance),
                     },
                 },
                 allow_nan=False,
             ),
         }
-    )
-    report("work and metabolic assembly", 1.0)
-    return ds
 
 
 def continuous_optimum(model: Any, family: Any, run: Callable[..., dict[str, Any]], grid: np.ndarray,
-                       out: Mapping[str, Any]) -> tuple[OptimalStiffness, float]:
+                       totals: np.ndarray, reference: float,
+                       feasible: np.ndarray) -> tuple[OptimalStiffness, float]:
     """(optimum, feasible fraction at it): :func:`optimal_stiffness` on continuous J.
 
-    The energy at one stiffness J is a sweep of the grid [0, J] (the kernels need J = 0 first)
-    with the same redistribution; the search is bracketed by the grid minimum's neighbours.
-    The feasible fraction is the share of cycle samples feasible at J*.
+    ``totals`` (K,) is the total metabolic energy [J] on ``grid``, ``reference`` the J = 0 one,
+    ``feasible`` (K,) each grid stiffness's feasible fraction. The energy at one stiffness J is a
+    sweep of the grid [0, J] (the kernels need J = 0 first) with the same redistribution; the
+    search is bracketed by the grid minimum's neighbours. The feasible fraction is the share of
+    cycle samples feasible at J*.
     """
-    total = cycle_integral(np.asarray(out["state"].metabolic_power), model.stride_time).sum(axis=-1)
-    work_total = total if grid[0] == 0.0 else total[1:]
     cache: dict[float, tuple[float, float]] = {}
 
     def at(j: float) -> tuple[float, float]:
@@ -443,11 +517,9 @@ def continuous_optimum(model: Any, family: Any, run: Callable[..., dict[str, Any
             cache[j] = (float(energy), float(np.mean(one["feasible"][1])))
         return cache[j]
 
-    opt = optimal_stiffness(grid, work_total, reference=float(total[0]), energy_at=lambda j: at(j)[0])
+    opt = optimal_stiffness(grid, totals, reference=float(reference), energy_at=lambda j: at(j)[0])
     k = int(np.flatnonzero(grid == opt.stiffness)[0]) if np.any(grid == opt.stiffness) else None
-    feasible = (float(np.mean(out["feasible"][k + (0 if grid[0] == 0.0 else 1)])) if k is not None
-                else at(opt.stiffness)[1])
-    return opt, feasible
+    return opt, (float(feasible[k]) if k is not None else at(opt.stiffness)[1])
 
 
 def sweep_optimum(ds: xr.Dataset) -> OptimalStiffness:

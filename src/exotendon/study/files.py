@@ -26,7 +26,7 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = [
     "RESULTS_FILE", "SUMMARY_JSON", "SUMMARY_CSV", "CALIBRATION_FILE", "TIMESERIES_FILE", "FIGURES_DIR",
     "REPORT_FILE", "CALIBRATION_GROUP", "DESIGN_FILE", "DESIGN_SUMMARY_JSON", "DESIGN_FIGURE", "Progress",
-    "StudyFileError", "report_stage", "netcdf_ready", "write_results", "read_results", "read_design", "write_csv",
+    "StudyFileError", "report_stage", "netcdf_ready", "write_results", "write_sweep_chunks", "read_results", "read_design", "write_csv",
     "calibration_parameter_rows", "write_figures",
 ]
 
@@ -116,6 +116,55 @@ def write_results(path: Path, sweep: "xr.Dataset", timeseries: "xr.Dataset | Non
     root.attrs.update(extra_attrs or {})
     root.attrs.update(netcdf_format_attrs(RESULTS_FORMAT))
     root.to_netcdf(path, mode="w", engine="netcdf4")
+    if timeseries is not None:
+        netcdf_ready(timeseries).to_netcdf(path, mode="a", group=CALIBRATION_GROUP, engine="netcdf4")
+    return Path(path)
+
+
+def write_sweep_chunks(path: Path, chunks: Any, timeseries: "xr.Dataset | None" = None, *,
+                       extra_attrs: Mapping[str, str] | None = None) -> Path:
+    """Stream a sweep computed in chunks (:class:`exotendon.stiffness_sweep.SweepChunks`) to a
+    NetCDF4 file, the layout of :func:`write_results`, holding one chunk in memory at a time
+    (issue 13: a grid too large for memory is written, not refused).
+
+    The first chunk creates the file with an unlimited ``stiffness`` dimension; each later chunk
+    is appended along it; the continuous optimum and the attributes are written last.
+    ``xarray.open_dataset(path)`` then reads it lazily (what :func:`read_results` does).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    import netCDF4
+    import numpy as np
+
+    created = False
+    for where, part in chunks:
+        if not created:
+            first = netcdf_ready(part)
+            first.attrs = {}
+            first.to_netcdf(path, mode="w", engine="netcdf4", unlimited_dims=["stiffness"])
+            created = True
+            continue
+        with netCDF4.Dataset(path, "a") as nc:
+            for name, var in part.variables.items():
+                if var.dims[:1] == ("stiffness",):
+                    values = np.asarray(var.values)
+                    nc.variables[name][where.start:where.stop] = (values.astype("i1") if values.dtype == bool
+                                                                 else values)
+    if not created:
+        raise StudyFileError(f"{path}: the sweep has no stiffness; expected at least one chunk")
+    optimum = netcdf_ready(__import__("xarray").Dataset(chunks.finish()))
+    attrs = netcdf_ready(__import__("xarray").Dataset(attrs=chunks.attrs())).attrs
+    attrs.update(extra_attrs or {})
+    attrs.update(netcdf_format_attrs(RESULTS_FORMAT))
+    with netCDF4.Dataset(path, "a") as nc:
+        for name, var in optimum.variables.items():
+            nc.variables[name].assignValue(float(var.values))
+            for key, value in var.attrs.items():
+                nc.variables[name].setncattr(key, value)
+        nc.setncatts(attrs)
     if timeseries is not None:
         netcdf_ready(timeseries).to_netcdf(path, mode="a", group=CALIBRATION_GROUP, engine="netcdf4")
     return Path(path)
