@@ -1,87 +1,186 @@
-"""exotendon's stiffness sweep vs OpenSim's StaticOptimization on one problem (prints only).
+"""exotendon's stiffness sweep vs OpenSim's StaticOptimization on one problem, like for like (prints only).
 
-The same 11-stiffness sweep (J = 0:1000:100 N·m/rad) on the default cycle
-(``exotendon.load_gait()``), in one process, one after the other:
+The problem: static optimization of the default cycle (``exotendon.load_gait()``) with a rigid
+tendon and OpenSim's DeGroote curves (``calibrate(..., ModelSettings(curves="degroote2016",
+tendon="rigid"))``, computed once beforehand and not timed) for J = 0:100:1000 N·m/rad.
 
-* exotendon: ``sweep(calibration, J, redistribution="static_optimization")`` (exact vectorized
-  QP over all stiffnesses and samples, plus everything else the sweep reports: fiber states,
-  work, metabolic energy);
-* OpenSim 4.6: ``exotendon.opensim.opensim_stiffness_sweep`` = per J, the exported model set up to pose
-  the same problem (docs/opensim.md) and OpenSim's StaticOptimization analysis run by its
-  AnalyzeTool (model building, files and IPOPT included: what a user of OpenSim would run).
+1. **Worst case (the old figure, kept only as that):** ``opensim_stiffness_sweep`` as a user
+   would run it — per J the model built, files written and the AnalyzeTool run with the
+   exporter's settings (hip reserve of 0.1 N·m optimal force, 200 IPOPT iterations). Where
+   some samples are unreachable IPOPT runs to its limit against the badly scaled reserve.
+2. **Like for like:** per J the same model and setup files, with a hip reserve of 1 N·m
+   optimal force and a 50-iteration limit; the AnalyzeTool is built (model and states loaded)
+   before the clock starts and only ``tool.run()`` — the solve — is timed. The answers are
+   shown to be the same as the worst case's (and as ours) to the printed differences.
+   exotendon's side is timed as the whole ``sweep()`` (fiber states, work, energies included)
+   and as its static-optimization kernel alone. Repeats are interleaved (ours, then each J of
+   OpenSim, ``--repeats`` times); min and median are printed for both sides.
 
-The calibration (``curves="degroote2016"``, ``tendon="rigid"``: OpenSim's muscle curves and
-StaticOptimization's rigid-tendon force) is computed once beforehand and not timed. Printed:
-both wall times, their ratio, and the largest differences of the answers (MTU force per muscle
-in N and in % of that muscle's peak, activation).
+Printed: the ratio OpenSim / exotendon for 11 stiffnesses (measured on both sides) and for 1001
+stiffnesses (exotendon measured; OpenSim EXTRAPOLATED as 1001 × its median time per stiffness,
+and as 1001 × its median on the feasible stiffnesses only, where every sample is reachable).
+Runtime ≈ 2–3 min (the worst case alone is most of it; ``--no-worst-case`` skips it).
 
-Run: /work/venv/bin/python benchmarks/bench_vs_opensim.py
+Run: /work/venv/bin/python benchmarks/bench_vs_opensim.py [--repeats 3] [--no-worst-case]
 """
 
 from __future__ import annotations
 
+import argparse
+import os
+import re
 import statistics
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
 from exotendon import opensim as oi
-from exotendon.calibration import CalibrationSettings, ModelSettings, calibrate
+from exotendon import _sweep_kernel as kernel
+from exotendon.calibration import ModelSettings, calibrate
 from exotendon.gait import load_gait
 from exotendon.names import MUSCLES
+from exotendon.opensim.crosscheck import StaticOptimizationOptions, opensim_static_optimization
+from exotendon.spring import LinearTorsionalSpring
 from exotendon.stiffness_sweep import sweep
 
 STIFFNESS = np.arange(0.0, 1001.0, 100.0)  # N·m/rad, 11 values
-REPEATS = 5  # exotendon repeats (best and median); OpenSim is run once (seconds per J)
+LARGE = np.linspace(0.0, 1000.0, 1001)  # N·m/rad, 1001 values
+#: The like-for-like OpenSim settings: hip reserve optimal force [N·m] (the shortfall costs
+#: (τ/1)² instead of (τ/0.1)², so IPOPT's problem is scaled like the muscles' a²) and IPOPT
+#: iteration limit.
+RESERVE_OPTIMAL_FORCE = 1.0
+MAX_ITERATIONS = 50
+
+
+def read_sto(path: Path) -> tuple[list[str], np.ndarray]:
+    """Column labels and values of an OpenSim .sto file."""
+    lines = path.read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if line.strip().lower() == "endheader") + 1
+    labels = lines[start].split("\t")
+    values = np.array([[float(x) for x in line.split("\t")] for line in lines[start + 1:] if line.strip()])
+    return labels, values
+
+
+def rescale(osim, folder: Path, name: str) -> Path:
+    """Set the hip reserve and iteration limit of the run ``name`` in ``folder``; its setup path."""
+    model_path = folder / f"{name}.osim"
+    model = osim.Model(str(model_path))
+    forces = model.updForceSet()
+    for i in range(forces.getSize()):
+        if forces.get(i).getName().startswith("reserve_hip"):
+            osim.CoordinateActuator.safeDownCast(forces.get(i)).setOptimalForce(RESERVE_OPTIMAL_FORCE)
+    model.printToXML(str(model_path))
+    setup = folder / f"{name}_setup.xml"
+    text, count = re.subn(r"<optimizer_max_iterations>\s*\d+\s*</optimizer_max_iterations>",
+                          f"<optimizer_max_iterations>{MAX_ITERATIONS}</optimizer_max_iterations>", setup.read_text())
+    if count != 1:
+        raise SystemExit(f"{setup}: no optimizer_max_iterations to set")
+    setup.write_text(text)
+    return setup
+
+
+def osim_answers(folder: Path, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """(activation, active force a F_opt) (M, N) of the last run ``name``."""
+    results = folder / f"{name}_results"
+    la, act = read_sto(results / f"{name}_StaticOptimization_activation.sto")
+    lf, force = read_sto(results / f"{name}_StaticOptimization_force.sto")
+    a = np.stack([act[:, la.index(m)] for m in MUSCLES])
+    f = np.stack([force[:, lf.index(m)] for m in MUSCLES])
+    return a, f
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--no-worst-case", action="store_true")
+    args = parser.parse_args()
     osim = oi.import_opensim()
     osim.Logger.removeFileSink()
     osim.Logger.setLevelString("error")  # "optimization failed" where the hip is unreachable
+    print("load average (1, 5, 15 min):", " ".join(f"{x:.2f}" for x in os.getloadavg()))
     cal = calibrate(load_gait(), model=ModelSettings(curves="degroote2016", tendon="rigid"), seed=0)
-
-    times = []
-    for _ in range(REPEATS):
-        t0 = time.perf_counter()
-        ours = sweep(cal, STIFFNESS, redistribution="static_optimization")
-        times.append(time.perf_counter() - t0)
-    t_ours, t_ours_median = min(times), statistics.median(times)
+    model = kernel.sweep_model(cal)
+    m_j = {k.size: np.asarray(LinearTorsionalSpring().moment(model.hip, k), dtype=float) for k in (STIFFNESS, LARGE)}
+    ours11 = sweep(cal, STIFFNESS, redistribution="static_optimization")
+    feasible_j = np.all(ours11["feasible"].values, axis=-1)
 
     with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        theirs = oi.opensim_stiffness_sweep(cal, STIFFNESS, directory=tmp)
-        t_osim = time.perf_counter() - t0
+        folder = Path(tmp)
+        gait = cal.gait
+        worst = None
+        if not args.no_worst_case:
+            t0 = time.perf_counter()
+            worst = oi.opensim_stiffness_sweep(cal, STIFFNESS, directory=folder)
+            t_worst = time.perf_counter() - t0
+        else:  # the files only (one plain run per J)
+            oi.opensim_stiffness_sweep(cal, STIFFNESS, directory=folder)
+        setups = [rescale(osim, folder, f"so_{k}") for k in range(STIFFNESS.size)]  # like-for-like files
+        ours_sweep = {11: [], 1001: []}
+        ours_kernel = {11: [], 1001: []}
+        theirs = [[] for _ in STIFFNESS]
+        for _ in range(args.repeats):  # interleaved
+            for n, grid in ((11, STIFFNESS), (1001, LARGE)):
+                c = time.perf_counter()
+                sweep(cal, grid, redistribution="static_optimization")
+                ours_sweep[n].append(time.perf_counter() - c)
+                c = time.perf_counter()
+                kernel.static_optimization_kernel(model, m_j[grid.size], knee_balance=False,
+                                                  max_iterations=50, tolerance=1e-2)
+                ours_kernel[n].append(time.perf_counter() - c)
+            for k, setup in enumerate(setups):
+                tool = osim.AnalyzeTool(str(setup))  # model and states loaded here: not timed
+                c = time.perf_counter()
+                if not tool.run():
+                    raise SystemExit(f"OpenSim AnalyzeTool so_{k} failed")
+                theirs[k].append(time.perf_counter() - c)
+                del tool  # one OpenSim model alive at a time
+        answers = [osim_answers(folder, f"so_{k}") for k in range(STIFFNESS.size)]
 
-    f_ours = ours["mtu_force"].transpose("stiffness", "muscle", "cycle").values
-    f_osim = theirs["mtu_force"].transpose("stiffness", "muscle", "cycle").values
-    diff = np.abs(f_osim - f_ours)
-    peak = np.max(np.abs(f_ours), axis=-1)  # (K, M)
-    a_diff = np.abs(theirs["activation"].values
-                    - ours["activation"].transpose("stiffness", "muscle", "cycle").values)
-    n = ours.sizes["cycle"]
-    print(f"{STIFFNESS.size} stiffnesses {STIFFNESS[0]:g}..{STIFFNESS[-1]:g} N·m/rad x {n} "
-          f"samples, 4 muscles, default cycle ({_osim_version(osim)})")
-    print(f"exotendon sweep : best {t_ours * 1e3:9.2f} ms   median {t_ours_median * 1e3:9.2f} ms"
-          f"   ({REPEATS} repeats)")
-    per_j = float(np.mean(theirs["wall_time"]))
-    print(f"OpenSim SO      : {t_osim * 1e3:9.1f} ms   (mean per J {per_j:.2f} s)")
-    print("  per J [s]     : " + " ".join(f"{t:.2f}" for t in theirs["wall_time"].values)
-          + "  (IPOPT runs to its iteration limit where the hip moment is unreachable)")
-    print(f"ratio OpenSim / exotendon (best): {t_osim / t_ours:,.0f} x")
-    print(f"infeasible samples (ours) per J : {(~ours['feasible'].values).sum(axis=-1).tolist()}")
-    print("max |F_OpenSim - F_exotendon| over all J and samples:")
-    for i, m in enumerate(MUSCLES):
-        worst = int(np.argmax(diff[:, i].max(axis=-1) / peak[:, i]))
-        print(f"  {m:16s} {diff[:, i].max():8.3f} N   "
-              f"{100 * np.max(diff[:, i].max(axis=-1) / peak[:, i]):.4f} % of peak "
-              f"(worst at J = {STIFFNESS[worst]:g})")
-    print(f"max |a_OpenSim - a_exotendon| = {a_diff.max():.2e}")
-
-
-def _osim_version(osim) -> str:
-    return "OpenSim " + str(osim.GetVersion())
+    a_fair = np.stack([a for a, _ in answers])  # (K, M, N)
+    f_fair = np.stack([f for _, f in answers])
+    a_ours = ours11["activation"].transpose("stiffness", "muscle", "cycle").values
+    per_j_min = np.array([min(t) for t in theirs])
+    per_j_med = np.array([statistics.median(t) for t in theirs])
+    n = ours11.sizes["cycle"]
+    print(f"{STIFFNESS.size} stiffnesses {STIFFNESS[0]:g}..{STIFFNESS[-1]:g} N·m/rad x {n} samples, "
+          f"4 muscles, default cycle, rigid tendon, DeGroote curves (OpenSim {osim.GetVersion()})")
+    print(f"wall time, min / median of {args.repeats} interleaved repeats; OpenSim: solve only "
+          f"(AnalyzeTool built before the clock), hip reserve {RESERVE_OPTIMAL_FORCE:g} N·m, "
+          f"{MAX_ITERATIONS} IPOPT iterations")
+    print("  OpenSim per J [s] (median): " + " ".join(f"{t:.2f}" for t in per_j_med))
+    print(f"  stiffnesses where every sample is reachable (ours): {int(feasible_j.sum())} of {STIFFNESS.size}")
+    osim11_min, osim11_med = per_j_min.sum(), float(np.sum(per_j_med))
+    per_j = float(np.median(per_j_med))
+    per_j_feasible = float(np.median(per_j_med[feasible_j])) if feasible_j.any() else float("nan")
+    for n_j in (11, 1001):
+        s_min, s_med = min(ours_sweep[n_j]), statistics.median(ours_sweep[n_j])
+        k_min, k_med = min(ours_kernel[n_j]), statistics.median(ours_kernel[n_j])
+        print(f"exotendon K={n_j:5d}: sweep() {s_min * 1e3:8.1f} / {s_med * 1e3:8.1f} ms   "
+              f"kernel {k_min * 1e3:8.1f} / {k_med * 1e3:8.1f} ms")
+    print(f"OpenSim   K=   11: {osim11_min:8.2f} / {osim11_med:8.2f} s (measured, sum over the J)")
+    s11 = statistics.median(ours_sweep[11])
+    k11 = statistics.median(ours_kernel[11])
+    print(f"ratio OpenSim / exotendon, 11 stiffnesses (measured):  {osim11_med / s11:9,.0f} x vs sweep()"
+          f"   {osim11_med / k11:9,.0f} x vs kernel")
+    s1001 = statistics.median(ours_sweep[1001])
+    k1001 = statistics.median(ours_kernel[1001])
+    for label, per in (("all J", per_j), ("feasible J only", per_j_feasible)):
+        t = 1001 * per
+        print(f"ratio OpenSim / exotendon, 1001 stiffnesses, OpenSim EXTRAPOLATED as 1001 x {per:.3f} s "
+              f"({label}) = {t:.0f} s:  {t / s1001:9,.0f} x vs sweep()   {t / k1001:9,.0f} x vs kernel")
+    if worst is not None:
+        f_worst = worst["active_force"].transpose("stiffness", "muscle", "cycle").values
+        a_worst = worst["activation"].transpose("stiffness", "muscle", "cycle").values
+        print(f"WORST CASE (the old figure; per J: model build + files + IPOPT at 200 iterations against a "
+              f"0.1 N·m reserve): {t_worst:.1f} s, {t_worst / s11:,.0f} x our sweep() at 11 stiffnesses")
+        print("  worst case per J [s]: " + " ".join(f"{t:.2f}" for t in worst["wall_time"].values))
+        print(f"same answers: max |a_like-for-like - a_worst-case| = {np.max(np.abs(a_fair - a_worst)):.2e}, "
+              f"max |F| difference = {np.max(np.abs(f_fair - f_worst)):.3f} N "
+              f"(feasible J: {np.max(np.abs(a_fair - a_worst)[feasible_j]):.2e})")
+    print(f"vs exotendon: max |a_OpenSim - a_exotendon| = {np.max(np.abs(a_fair - a_ours)):.2e} "
+          f"(feasible J: {np.max(np.abs(a_fair - a_ours)[feasible_j]):.2e})")
 
 
 if __name__ == "__main__":

@@ -2,11 +2,15 @@
 
 A stiffness sweep holds, per stiffness value, about :data:`SWEEP_BYTES_PER_CELL` bytes per
 cycle sample and muscle in its result Dataset (≈ 15 float64 arrays: forces, activations,
-powers, fiber states …) and about three times that at its peak while it is computed; the
-design map keeps one sweep result per engagement angle. Measured on the default study
-(100 samples, 4 muscles, stiffness 0:5:500, both redistributions, ``tracemalloc``):
-Dataset 47.6 kB and peak 143–157 kB per stiffness value, i.e. 119 and 357–392 bytes per
-sample and muscle.
+powers, fiber states …). It is computed in chunks of stiffnesses
+(:class:`exotendon.stiffness_sweep.SweepChunks`) written into the result's own arrays, so its
+peak is the result plus one chunk's temporaries (issue 13; it was about three times the result
+before). The design map keeps one sweep result per engagement angle. Measured on the default
+study (100 samples, 4 muscles, ``tracemalloc`` before issue 13): Dataset 47.6 kB per stiffness
+value, i.e. 119 bytes per sample and muscle; peak (``/usr/bin/time -v``, 1001 stiffnesses,
+static optimization, less the 138 MB of the process at 2 stiffnesses): 67 MB for a 48.4 MB
+result, i.e. 167 bytes per sample and muscle (it was 149 MB, 3.1×). A grid too large for memory
+can be streamed to a NetCDF file by :func:`exotendon.study.files.write_sweep_chunks`.
 
 :func:`check_grid_memory` refuses a grid whose estimate exceeds :func:`memory_limit`
 (:data:`DEFAULT_MEMORY_LIMIT_GB`, or the environment variable ``EXOTENDON_MEMORY_LIMIT_GB``)
@@ -15,11 +19,11 @@ with the estimate and how to shrink the grid, before the sweep or the map starts
 Examples
 --------
 >>> round(grid_memory_bytes(101, 100, 4) / 1e6, 1)   # one sweep of 101 stiffnesses
-16.2
+6.9
 >>> check_grid_memory(2001, 100, 4, n_engagement_angle=181, limit_bytes=4e9)
 Traceback (most recent call last):
 ...
-exotendon.resources.ResourceLimitError: the design map of 181 engagement angles × 2001 stiffnesses (100 samples, 4 muscles) needs about 18 GB of memory, over the limit of 4 GB (EXOTENDON_MEMORY_LIMIT_GB); expected a coarser grid: a larger --stiffness step or a narrower or coarser --engagement-angle-deg (at most about 83000 grid cells)
+exotendon.resources.ResourceLimitError: the design map of 181 engagement angles × 2001 stiffnesses (100 samples, 4 muscles) needs about 17 GB of memory, over the limit of 4 GB (EXOTENDON_MEMORY_LIMIT_GB); expected a coarser grid: a larger --stiffness step or a narrower or coarser --engagement-angle-deg (at most about 83000 grid cells)
 """
 
 from __future__ import annotations
@@ -36,8 +40,9 @@ __all__ = [
 
 #: Bytes per stiffness value, cycle sample and muscle of a sweep result (measured 119).
 SWEEP_BYTES_PER_CELL = 120
-#: Bytes per stiffness value, cycle sample and muscle at the peak of one sweep (measured ≤ 392).
-SWEEP_PEAK_BYTES_PER_CELL = 400
+#: Bytes per stiffness value, cycle sample and muscle at the peak of one sweep (measured 167;
+#: 357–392 before the chunked sweep of issue 13).
+SWEEP_PEAK_BYTES_PER_CELL = 170
 #: Default memory limit of one grid [GB, 10⁹ bytes].
 DEFAULT_MEMORY_LIMIT_GB = 4.0
 #: Environment variable overriding :data:`DEFAULT_MEMORY_LIMIT_GB` (a positive number of GB).

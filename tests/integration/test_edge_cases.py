@@ -122,7 +122,7 @@ def test_results_nc_written_by_run_carries_its_format(fake, tmp_path, capsys):
 
 def test_grid_memory_is_estimated_and_refused_with_how_to_shrink():
     assert grid_memory_bytes(2001, 100, 4, n_engagement_angle=181) > 11e9  # what died with a MemoryError
-    with pytest.raises(ResourceLimitError, match="needs about 18 GB .* expected a coarser grid"):
+    with pytest.raises(ResourceLimitError, match="needs about 17 GB .* expected a coarser grid"):
         check_grid_memory(2001, 100, 4, n_engagement_angle=181, limit_bytes=4e9)
     assert check_grid_memory(101, 100, 4) < 1e8
 
