@@ -1,60 +1,88 @@
-"""Benchmark of :func:`exotendon.design.design_map` on the default calibration (prints; no assertions).
+"""Benchmark of :func:`exotendon.design.design_map` (prints; no assertions).
 
 Grid of docs/design.md: J = 0–500 N·m/rad in steps of 10 (51 stiffnesses) × θe = −20°–20° in
-steps of 2° (21 engagement angles), i.e. 21 vectorized sweeps of 51 stiffnesses. Prints the wall
-and CPU time in both redistribution modes (one warm-up run, then best of ``--repeats``; on a
-shared machine the CPU time is the steadier figure), the load average and the optimum found.
+steps of 2° (21 engagement angles), i.e. 21 vectorized sweeps of 51 stiffnesses, on the stored
+calibration of tests/data (``--calibrate``: a fresh default calibration). CPU time, min and
+median of ``--repeats``, beside the previous implementation (``--previous REV``, default main
+before issue 13, in its own worker process, repeats interleaved) and a plain NumPy pass over
+arrays of the same size (one compliant inverse dynamics of the 51 × 21 stiffness-angle block),
+with the ratios.
 
-Run: ``python benchmarks/bench_design.py [--repeats 5] [--profile]``.
+Run: ``python benchmarks/bench_design.py [--repeats 5] [--previous REV] [--profile]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import cProfile
-import os
 import pstats
-import time
+import sys
+from pathlib import Path
 
 import numpy as np
 
-from exotendon.calibration import calibrate
-from exotendon.design import DEFAULT_ENGAGEMENT_ANGLE, design_map
-from exotendon.gait import load_gait
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _interleave import DEFAULT_PREVIOUS, load_line, run, serve, stats  # noqa: E402
+from bench_sweep import fixed_calibration  # noqa: E402
 
 STIFFNESS = np.arange(0.0, 501.0, 10.0)  # N·m/rad, 51 values
-ENGAGEMENT_ANGLE = DEFAULT_ENGAGEMENT_ANGLE  # rad, −20° … 20° in steps of 2° (21 values)
+MODES = ("seed", "static_optimization")
+
+
+def cases(calibrate_fresh: bool = False) -> dict:
+    from exotendon import _sweep_kernel as kernel
+    from exotendon import muscle
+    from exotendon.design import DEFAULT_ENGAGEMENT_ANGLE, design_map
+
+    if calibrate_fresh:
+        from exotendon.calibration import calibrate
+        from exotendon.gait import load_gait
+
+        cal = calibrate(load_gait())
+    else:
+        cal = fixed_calibration()
+    model = kernel.sweep_model(cal)
+    n = STIFFNESS.size * DEFAULT_ENGAGEMENT_ANGLE.size
+    force = np.broadcast_to(model.base_force, (n,) + model.base_force.shape)
+    out = {"numpy": lambda: muscle.inverse_dynamics(
+        model.lmt, force, model.arrays, stride_time=model.stride_time, curves=model.curves,
+        tendon=model.tendon, pennation=model.pennation, mtu_velocity=model.vmt)}
+    for mode in MODES:
+        out[mode] = lambda m=mode: design_map(cal, STIFFNESS, DEFAULT_ENGAGEMENT_ANGLE, redistribution=m)
+    return out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--previous", default=DEFAULT_PREVIOUS, help="git revision to compare with ('' = none)")
+    parser.add_argument("--calibrate", action="store_true")
     parser.add_argument("--profile", action="store_true")
+    parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    print("load average (1, 5, 15 min):", " ".join(f"{x:.2f}" for x in os.getloadavg()))
-    t0 = time.perf_counter()
-    cal = calibrate(load_gait())
-    print(f"calibration (default): {time.perf_counter() - t0:.1f} s, tendon={cal.settings.tendon}")
-    print(f"grid: {STIFFNESS.size} stiffnesses × {ENGAGEMENT_ANGLE.size} engagement angles")
-    for mode in ("seed", "static_optimization"):
-        design_map(cal, STIFFNESS, ENGAGEMENT_ANGLE, redistribution=mode)  # warm-up
-        best = best_cpu = np.inf
-        for _ in range(args.repeats):
-            t, c = time.perf_counter(), time.process_time()
-            dm = design_map(cal, STIFFNESS, ENGAGEMENT_ANGLE, redistribution=mode)
-            best = min(best, time.perf_counter() - t)
-            best_cpu = min(best_cpu, time.process_time() - c)
-        theta = np.rad2deg(float(dm["optimum_engagement_angle"]))
-        where = f"θe*={theta:5.1f}°" if np.isfinite(theta) else "θe* undefined (no spring helps)"
-        print(
-            f"{mode:20s} {STIFFNESS.size}×{ENGAGEMENT_ANGLE.size}: wall {best:7.3f} s  cpu {best_cpu:7.3f} s  "
-            f"J*={float(dm['optimum_stiffness']):6.1f} N·m/rad  {where}  "
-            f"change {float(dm['optimum_change_percent']):+6.2f} %"
-        )
-        if args.profile:
+    extra = ["--calibrate"] if args.calibrate else []
+    if args.worker:
+        serve(lambda: cases(args.calibrate))
+        return
+    print(load_line())
+    names = ["numpy", *MODES]
+    result = run(Path(__file__), names, repeats=args.repeats, previous=args.previous or None, extra=extra)
+    _, pass_med = stats(result["numpy"]["current"])
+    print(f"grid: {STIFFNESS.size} stiffnesses × 21 engagement angles; CPU time, min / median of "
+          f"{args.repeats} interleaved repeats")
+    print(f"{'':38s} {'current [s]':>17s} {'previous [s]':>17s} {'prev/cur':>9s} {'÷ NumPy pass':>13s}")
+    for name in names:
+        cur = stats(result[name]["current"])
+        prev = stats(result[name].get("previous", []))
+        label = "NumPy pass (inverse dynamics)" if name == "numpy" else f"design_map {name}"
+        print(f"{label:38s} {cur[0]:8.3f} {cur[1]:8.3f} {prev[0]:8.3f} {prev[1]:8.3f} "
+              f"{prev[1] / cur[1]:8.1f}x {cur[1] / pass_med:12.1f}x")
+    if args.profile:
+        table = cases(args.calibrate)
+        for mode in MODES:
             prof = cProfile.Profile()
             prof.enable()
-            design_map(cal, STIFFNESS, ENGAGEMENT_ANGLE, redistribution=mode)
+            table[mode]()
             prof.disable()
             pstats.Stats(prof).sort_stats("cumulative").print_stats(15)
 
