@@ -8,8 +8,9 @@ tendon="rigid"))``, computed once beforehand and not timed) for J = 0:100:1000 N
    would run it — per J the model built, files written and the AnalyzeTool run with the
    exporter's settings (hip reserve of 0.1 N·m optimal force, 200 IPOPT iterations). Where
    some samples are unreachable IPOPT runs to its limit against the badly scaled reserve.
-2. **Like for like:** per J the same model and setup files, with a hip reserve of 1 N·m
-   optimal force and a 50-iteration limit; the AnalyzeTool is built (model and states loaded)
+2. **Like for like:** per J the same model and setup files, with a 50-iteration limit (and the
+   exporter's 0.1 N·m hip reserve: a 1 N·m one, ``--reserve 1``, changes the answer where the
+   hip is unreachable; see RESERVE_OPTIMAL_FORCE); the AnalyzeTool is built (model and states loaded)
    before the clock starts and only ``tool.run()`` — the solve — is timed. The answers are
    shown to be the same as the worst case's (and as ours) to the printed differences.
    exotendon's side is timed as the whole ``sweep()`` (fiber states, work, energies included)
@@ -47,10 +48,12 @@ from exotendon.stiffness_sweep import sweep
 
 STIFFNESS = np.arange(0.0, 1001.0, 100.0)  # N·m/rad, 11 values
 LARGE = np.linspace(0.0, 1000.0, 1001)  # N·m/rad, 1001 values
-#: The like-for-like OpenSim settings: hip reserve optimal force [N·m] (the shortfall costs
-#: (τ/1)² instead of (τ/0.1)², so IPOPT's problem is scaled like the muscles' a²) and IPOPT
-#: iteration limit.
-RESERVE_OPTIMAL_FORCE = 1.0
+#: The like-for-like OpenSim settings (``--reserve``, ``--iterations``): hip reserve optimal force
+#: [N·m] and IPOPT iteration limit. Measured (2026-12-16): a 1 N·m reserve scales IPOPT's problem
+#: better but changes the answer where the hip is unreachable (the reserve's cost (τ/1)² then
+#: competes with the muscles' a², max |Δa| = 0.56 against the 0.1 N·m answer and ours); the
+#: 50-iteration limit on the exporter's 0.1 N·m reserve keeps the problem and the answers.
+RESERVE_OPTIMAL_FORCE = 0.1
 MAX_ITERATIONS = 50
 
 
@@ -63,18 +66,18 @@ def read_sto(path: Path) -> tuple[list[str], np.ndarray]:
     return labels, values
 
 
-def rescale(osim, folder: Path, name: str) -> Path:
+def rescale(osim, folder: Path, name: str, reserve: float, iterations: int) -> Path:
     """Set the hip reserve and iteration limit of the run ``name`` in ``folder``; its setup path."""
     model_path = folder / f"{name}.osim"
     model = osim.Model(str(model_path))
     forces = model.updForceSet()
     for i in range(forces.getSize()):
         if forces.get(i).getName().startswith("reserve_hip"):
-            osim.CoordinateActuator.safeDownCast(forces.get(i)).setOptimalForce(RESERVE_OPTIMAL_FORCE)
+            osim.CoordinateActuator.safeDownCast(forces.get(i)).setOptimalForce(reserve)
     model.printToXML(str(model_path))
     setup = folder / f"{name}_setup.xml"
     text, count = re.subn(r"<optimizer_max_iterations>\s*\d+\s*</optimizer_max_iterations>",
-                          f"<optimizer_max_iterations>{MAX_ITERATIONS}</optimizer_max_iterations>", setup.read_text())
+                          f"<optimizer_max_iterations>{iterations}</optimizer_max_iterations>", setup.read_text())
     if count != 1:
         raise SystemExit(f"{setup}: no optimizer_max_iterations to set")
     setup.write_text(text)
@@ -95,6 +98,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--no-worst-case", action="store_true")
+    parser.add_argument("--reserve", type=float, default=RESERVE_OPTIMAL_FORCE, help="hip reserve optimal force [N·m]")
+    parser.add_argument("--iterations", type=int, default=MAX_ITERATIONS, help="IPOPT iteration limit")
     args = parser.parse_args()
     osim = oi.import_opensim()
     osim.Logger.removeFileSink()
@@ -116,7 +121,7 @@ def main() -> None:
             t_worst = time.perf_counter() - t0
         else:  # the files only (one plain run per J)
             oi.opensim_stiffness_sweep(cal, STIFFNESS, directory=folder)
-        setups = [rescale(osim, folder, f"so_{k}") for k in range(STIFFNESS.size)]  # like-for-like files
+        setups = [rescale(osim, folder, f"so_{k}", args.reserve, args.iterations) for k in range(STIFFNESS.size)]  # like-for-like files
         ours_sweep = {11: [], 1001: []}
         ours_kernel = {11: [], 1001: []}
         theirs = [[] for _ in STIFFNESS]
@@ -141,14 +146,16 @@ def main() -> None:
     a_fair = np.stack([a for a, _ in answers])  # (K, M, N)
     f_fair = np.stack([f for _, f in answers])
     a_ours = ours11["activation"].transpose("stiffness", "muscle", "cycle").values
+    ok = ours11["feasible"].transpose("stiffness", "cycle").values  # (K, N) reachable samples (ours)
+    a_fair, a_ours = a_fair.transpose(0, 2, 1), a_ours.transpose(0, 2, 1)  # (K, N, M): [ok] selects samples
     per_j_min = np.array([min(t) for t in theirs])
     per_j_med = np.array([statistics.median(t) for t in theirs])
     n = ours11.sizes["cycle"]
     print(f"{STIFFNESS.size} stiffnesses {STIFFNESS[0]:g}..{STIFFNESS[-1]:g} N·m/rad x {n} samples, "
           f"4 muscles, default cycle, rigid tendon, DeGroote curves (OpenSim {osim.GetVersion()})")
     print(f"wall time, min / median of {args.repeats} interleaved repeats; OpenSim: solve only "
-          f"(AnalyzeTool built before the clock), hip reserve {RESERVE_OPTIMAL_FORCE:g} N·m, "
-          f"{MAX_ITERATIONS} IPOPT iterations")
+          f"(AnalyzeTool built before the clock), hip reserve {args.reserve:g} N·m, "
+          f"{args.iterations} IPOPT iterations")
     print("  OpenSim per J [s] (median): " + " ".join(f"{t:.2f}" for t in per_j_med))
     print(f"  stiffnesses where every sample is reachable (ours): {int(feasible_j.sum())} of {STIFFNESS.size}")
     osim11_min, osim11_med = per_j_min.sum(), float(np.sum(per_j_med))
@@ -171,17 +178,17 @@ def main() -> None:
         print(f"ratio OpenSim / exotendon, 1001 stiffnesses, OpenSim EXTRAPOLATED as 1001 x {per:.3f} s "
               f"({label}) = {t:.0f} s:  {t / s1001:9,.0f} x vs sweep()   {t / k1001:9,.0f} x vs kernel")
     if worst is not None:
-        f_worst = worst["active_force"].transpose("stiffness", "muscle", "cycle").values
-        a_worst = worst["activation"].transpose("stiffness", "muscle", "cycle").values
+        f_worst = worst["active_force"].transpose("stiffness", "muscle", "cycle").values  # (K, M, N)
+        a_worst = worst["activation"].transpose("stiffness", "cycle", "muscle").values
         print(f"WORST CASE (the old figure; per J: model build + files + IPOPT at 200 iterations against a "
               f"0.1 N·m reserve): {t_worst:.1f} s, {t_worst / s11:,.0f} x our sweep() at 11 stiffnesses")
         print("  worst case per J [s]: " + " ".join(f"{t:.2f}" for t in worst["wall_time"].values))
-        print(f"same answers: max |a_like-for-like - a_worst-case| = {np.max(np.abs(a_fair - a_worst)):.2e}, "
-              f"max |F| difference = {np.max(np.abs(f_fair - f_worst)):.3f} N "
-              f"(feasible J: {np.max(np.abs(a_fair - a_worst)[feasible_j]):.2e})")
-    print(f"vs exotendon: max |a_OpenSim - a_exotendon| = {np.max(np.abs(a_fair - a_ours)):.2e} "
-          f"(feasible J: {np.max(np.abs(a_fair - a_ours)[feasible_j]):.2e})")
-
+        print(f"same answers (like for like vs worst case): max |Δa| = {np.max(np.abs(a_fair - a_worst)[ok]):.2e}, "
+              f"max |ΔF| = {np.max(np.abs(f_fair - f_worst).transpose(0, 2, 1)[ok]):.3f} N on the "
+              f"{int(ok.sum())} reachable samples; {np.max(np.abs(a_fair - a_worst)[~ok]) if (~ok).any() else 0:.2e} "
+              f"on the {int((~ok).sum())} unreachable ones")
+    print(f"vs exotendon: max |a_OpenSim - a_exotendon| = {np.max(np.abs(a_fair - a_ours)[ok]):.2e} on the "
+          f"reachable samples, {np.max(np.abs(a_fair - a_ours)[~ok]) if (~ok).any() else 0:.2e} on the unreachable")
 
 if __name__ == "__main__":
     main()
