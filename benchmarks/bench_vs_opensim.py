@@ -8,9 +8,9 @@ tendon="rigid"))``, computed once beforehand and not timed) for J = 0:100:1000 N
    would run it — per J the model built, files written and the AnalyzeTool run with the
    exporter's settings (hip reserve of 0.1 N·m optimal force, 200 IPOPT iterations). Where
    some samples are unreachable IPOPT runs to its limit against the badly scaled reserve.
-2. **Like for like:** per J the same model and setup files, with a 50-iteration limit (and the
-   exporter's 0.1 N·m hip reserve: a 1 N·m one, ``--reserve 1``, changes the answer where the
-   hip is unreachable; see RESERVE_OPTIMAL_FORCE); the AnalyzeTool is built (model and states loaded)
+2. **Like for like:** per J the same model and setup files, with a hip reserve of 1 N·m optimal
+   force and a 50-iteration limit (the same answers on the reachable samples; see
+   RESERVE_OPTIMAL_FORCE); the AnalyzeTool is built (model and states loaded)
    before the clock starts and only ``tool.run()`` — the solve — is timed. The answers are
    shown to be the same as the worst case's (and as ours) to the printed differences.
    exotendon's side is timed as the whole ``sweep()`` (fiber states, work, energies included)
@@ -49,11 +49,12 @@ from exotendon.stiffness_sweep import sweep
 STIFFNESS = np.arange(0.0, 1001.0, 100.0)  # N·m/rad, 11 values
 LARGE = np.linspace(0.0, 1000.0, 1001)  # N·m/rad, 1001 values
 #: The like-for-like OpenSim settings (``--reserve``, ``--iterations``): hip reserve optimal force
-#: [N·m] and IPOPT iteration limit. Measured (2026-12-16): a 1 N·m reserve scales IPOPT's problem
-#: better but changes the answer where the hip is unreachable (the reserve's cost (τ/1)² then
-#: competes with the muscles' a², max |Δa| = 0.56 against the 0.1 N·m answer and ours); the
-#: 50-iteration limit on the exporter's 0.1 N·m reserve keeps the problem and the answers.
-RESERVE_OPTIMAL_FORCE = 0.1
+#: [N·m] and IPOPT iteration limit. Measured (2026-12-16, 11 stiffnesses): on the reachable
+#: samples 1 N·m / 50 iterations gives the worst case's answer to max |Δa| = 6e-5, while 0.1 N·m /
+#: 50 iterations stops IPOPT early (3e-3). Where the hip is unreachable no setting is like for like:
+#: OpenSim's answer there is a trade-off between the reserve's cost and a² (0.56–0.91 apart between
+#: settings), ours the exact bound solution.
+RESERVE_OPTIMAL_FORCE = 1.0
 MAX_ITERATIONS = 50
 
 
@@ -187,6 +188,9 @@ def main() -> None:
               f"max |ΔF| = {np.max(np.abs(f_fair - f_worst).transpose(0, 2, 1)[ok]):.3f} N on the "
               f"{int(ok.sum())} reachable samples; {np.max(np.abs(a_fair - a_worst)[~ok]) if (~ok).any() else 0:.2e} "
               f"on the {int((~ok).sum())} unreachable ones")
+    if worst is not None:
+        print(f"worst case vs exotendon: max |Δa| = {np.max(np.abs(a_worst - a_ours)[ok]):.2e} on the reachable "
+              f"samples, {np.max(np.abs(a_worst - a_ours)[~ok]) if (~ok).any() else 0:.2e} on the unreachable")
     print(f"vs exotendon: max |a_OpenSim - a_exotendon| = {np.max(np.abs(a_fair - a_ours)[ok]):.2e} on the "
           f"reachable samples, {np.max(np.abs(a_fair - a_ours)[~ok]) if (~ok).any() else 0:.2e} on the unreachable")
 
