@@ -86,3 +86,39 @@ def test_sweep_matches_the_pre_issue_13_reference(fixed_calibration, mode):
     np.testing.assert_allclose(float(ds["shortfall"].sum()), ref["shortfall_sum"], rtol=RTOL, atol=0)
     assert int((~ds["feasible"]).sum()) == ref["infeasible"]
     assert int(ds.attrs["iterations"]) == ref["iterations"]
+
+
+def test_chunks_do_not_change_the_answers(fixed_calibration):
+    """sweep() in chunks (issue 13: peak memory ~1.4x the result) equals one chunk, bit for bit,
+    with and without J = 0 on the grid (each chunk is computed with J = 0 as its first row)."""
+    from exotendon.stiffness_sweep import SweepChunks
+
+    for grid in (GRID, GRID[1:]):
+        one = sweep(fixed_calibration, grid, redistribution="static_optimization")
+        plan = SweepChunks(fixed_calibration, grid, redistribution="static_optimization", max_cells=7 * 400)
+        assert len(plan.slices) == int(np.ceil(grid.size / 7))
+        parts = list(plan)
+        for where, part in parts:
+            expected = one.isel(stiffness=where).drop_vars(["optimal_stiffness", "optimal_feasible_fraction"])
+            expected.attrs = {}  # the chunks carry no Dataset attributes (plan.attrs() below)
+            xr.testing.assert_identical(part.drop_vars(["optimal_stiffness", "optimal_feasible_fraction"]),
+                                        expected)
+        finish = plan.finish()
+        assert finish["optimal_stiffness"].values == one["optimal_stiffness"].values
+        assert finish["optimal_stiffness"].attrs == one["optimal_stiffness"].attrs
+        assert plan.attrs()["iterations"] == one.attrs["iterations"]
+
+
+def test_streamed_sweep_file_holds_the_in_memory_sweep(fixed_calibration, tmp_path):
+    """write_sweep_chunks streams the chunks to NetCDF (a grid too large for memory, issue 13):
+    the file read back equals the in-memory sweep written by write_results."""
+    from exotendon.stiffness_sweep import SweepChunks
+    from exotendon.study.files import write_results, write_sweep_chunks
+
+    grid = GRID[:23]
+    whole = write_results(tmp_path / "whole.nc", sweep(fixed_calibration, grid, redistribution="seed"), None)
+    plan = SweepChunks(fixed_calibration, grid, redistribution="seed", max_cells=5 * 400)
+    streamed = write_sweep_chunks(tmp_path / "streamed.nc", plan)
+    with xr.open_dataset(whole) as a, xr.open_dataset(streamed) as b:
+        assert len(plan.slices) == 5
+        xr.testing.assert_identical(a.load(), b.load())
