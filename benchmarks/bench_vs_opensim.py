@@ -8,9 +8,9 @@ tendon="rigid"))``, computed once beforehand and not timed) for J = 0:100:1000 N
    would run it — per J the model built, files written and the AnalyzeTool run with the
    exporter's settings (hip reserve of 0.1 N·m optimal force, 200 IPOPT iterations). Where
    some samples are unreachable IPOPT runs to its limit against the badly scaled reserve.
-2. **Like for like:** per J the same model and setup files, with a hip reserve of 1 N·m optimal
-   force and a 50-iteration limit (the same answers on the reachable samples; see
-   RESERVE_OPTIMAL_FORCE); the AnalyzeTool is built (model and states loaded)
+2. **Solve only:** per J the same model and setup files, by default with a hip reserve of 1 N·m
+   optimal force and a 50-iteration limit (``--reserve``, ``--iterations``: what each setting
+   does to the answers is printed and recorded at RESERVE_OPTIMAL_FORCE); the AnalyzeTool is built (model and states loaded)
    before the clock starts and only ``tool.run()`` — the solve — is timed. The answers are
    shown to be the same as the worst case's (and as ours) to the printed differences.
    exotendon's side is timed as the whole ``sweep()`` (fiber states, work, energies included)
@@ -49,11 +49,14 @@ from exotendon.stiffness_sweep import sweep
 STIFFNESS = np.arange(0.0, 1001.0, 100.0)  # N·m/rad, 11 values
 LARGE = np.linspace(0.0, 1000.0, 1001)  # N·m/rad, 1001 values
 #: The like-for-like OpenSim settings (``--reserve``, ``--iterations``): hip reserve optimal force
-#: [N·m] and IPOPT iteration limit. Measured (2026-12-16, 11 stiffnesses): on the reachable
-#: samples 1 N·m / 50 iterations gives the worst case's answer to max |Δa| = 6e-5, while 0.1 N·m /
-#: 50 iterations stops IPOPT early (3e-3). Where the hip is unreachable no setting is like for like:
-#: OpenSim's answer there is a trade-off between the reserve's cost and a² (0.56–0.91 apart between
-#: settings), ours the exact bound solution.
+#: [N·m] and IPOPT iteration limit. Measured 2026-12-16 on the 11 stiffnesses (1100 samples, 250 of
+#: them unreachable), as max |Δa| against the exporter's settings (0.1 N·m, 200 iterations), on the
+#: reachable / unreachable samples: 1 N·m, 50 iterations 8e-3 / 0.56; 0.1 N·m, 50 iterations
+#: 3e-3 / 0.91. The exporter's settings themselves match ours to 1e-3 / 4e-5. So neither shortcut
+#: keeps the answers where the hip is unreachable (the reserve's cost trades against a² there, and
+#: 50 iterations stop IPOPT early). ``--reserve 0.1 --iterations 200`` times the exporter's
+#: problem, solve only. The per-stiffness figure on the feasible stiffnesses (every sample
+#: reachable) is like for like under every setting.
 RESERVE_OPTIMAL_FORCE = 1.0
 MAX_ITERATIONS = 50
 
