@@ -8,9 +8,11 @@ tendon="rigid"))``, computed once beforehand and not timed) for J = 0:100:1000 N
    would run it — per J the model built, files written and the AnalyzeTool run with the
    exporter's settings (hip reserve of 0.1 N·m optimal force, 200 IPOPT iterations). Where
    some samples are unreachable IPOPT runs to its limit against the badly scaled reserve.
-2. **Solve only:** per J the same model and setup files, by default with a hip reserve of 1 N·m
-   optimal force and a 50-iteration limit (``--reserve``, ``--iterations``: what each setting
-   does to the answers is printed and recorded at RESERVE_OPTIMAL_FORCE); the AnalyzeTool is built (model and states loaded)
+2. **Solve only:** per J the same model and setup files, by default with the exporter's hip
+   reserve and iteration limit, so that the answers are the same. ``--reserve 1 --iterations 50``
+   (the issue's suggestion) is faster where the hip is unreachable, but it changes the answers
+   there; what each setting does to the answers is printed and recorded at
+   RESERVE_OPTIMAL_FORCE. The AnalyzeTool is built (model and states loaded)
    before the clock starts and only ``tool.run()`` — the solve — is timed. The answers are
    shown to be the same as the worst case's (and as ours) to the printed differences.
    exotendon's side is timed as the whole ``sweep()`` (fiber states, work, energies included)
@@ -20,9 +22,10 @@ tendon="rigid"))``, computed once beforehand and not timed) for J = 0:100:1000 N
 Printed: the ratio OpenSim / exotendon for 11 stiffnesses (measured on both sides) and for 1001
 stiffnesses (exotendon measured; OpenSim EXTRAPOLATED as 1001 × its median time per stiffness,
 and as 1001 × its median on the feasible stiffnesses only, where every sample is reachable).
-Runtime ≈ 2–3 min (the worst case alone is most of it; ``--no-worst-case`` skips it).
+Runtime ≈ 3 min unloaded, 5 min at load 11 (the worst case is about half of it; ``--no-worst-case``
+skips its timing, not its run, which writes the files).
 
-Run: /work/venv/bin/python benchmarks/bench_vs_opensim.py [--repeats 3] [--no-worst-case]
+Run: /work/venv/bin/python benchmarks/bench_vs_opensim.py [--repeats 2] [--reserve N·m] [--iterations N]
 """
 
 from __future__ import annotations
@@ -48,17 +51,16 @@ from exotendon.stiffness_sweep import sweep
 
 STIFFNESS = np.arange(0.0, 1001.0, 100.0)  # N·m/rad, 11 values
 LARGE = np.linspace(0.0, 1000.0, 1001)  # N·m/rad, 1001 values
-#: The like-for-like OpenSim settings (``--reserve``, ``--iterations``): hip reserve optimal force
-#: [N·m] and IPOPT iteration limit. Measured 2026-12-16 on the 11 stiffnesses (1100 samples, 250 of
-#: them unreachable), as max |Δa| against the exporter's settings (0.1 N·m, 200 iterations), on the
-#: reachable / unreachable samples: 1 N·m, 50 iterations 8e-3 / 0.56; 0.1 N·m, 50 iterations
-#: 3e-3 / 0.91. The exporter's settings themselves match ours to 1e-3 / 4e-5. So neither shortcut
-#: keeps the answers where the hip is unreachable (the reserve's cost trades against a² there, and
-#: 50 iterations stop IPOPT early). ``--reserve 0.1 --iterations 200`` times the exporter's
-#: problem, solve only. The per-stiffness figure on the feasible stiffnesses (every sample
-#: reachable) is like for like under every setting.
-RESERVE_OPTIMAL_FORCE = 1.0
-MAX_ITERATIONS = 50
+#: The solve-only OpenSim settings (``--reserve``, ``--iterations``): hip reserve optimal force
+#: [N·m] and IPOPT iteration limit; by default the exporter's (0.1 N·m, 200), the only setting found
+#: that keeps the answers. Measured 2026-12-16 on the 11 stiffnesses (1100 samples, 250 of them
+#: unreachable), max |Δa| against the exporter's settings on the reachable / unreachable samples:
+#: 1 N·m, 50 iterations 8e-3 / 0.56; 0.1 N·m, 50 iterations 3e-3 / 0.91 (the exporter's
+#: settings match ours to 1e-3 / 4e-5). Where the hip is unreachable the reserve's cost trades
+#: against a², and 50 iterations stop IPOPT early. The per-stiffness figure on the feasible
+#: stiffnesses (every sample reachable) does not depend on these settings.
+RESERVE_OPTIMAL_FORCE = 0.1
+MAX_ITERATIONS = 200
 
 
 def read_sto(path: Path) -> tuple[list[str], np.ndarray]:
@@ -100,7 +102,7 @@ def osim_answers(folder: Path, name: str) -> tuple[np.ndarray, np.ndarray]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--no-worst-case", action="store_true")
     parser.add_argument("--reserve", type=float, default=RESERVE_OPTIMAL_FORCE, help="hip reserve optimal force [N·m]")
     parser.add_argument("--iterations", type=int, default=MAX_ITERATIONS, help="IPOPT iteration limit")
@@ -187,7 +189,7 @@ def main() -> None:
         print(f"WORST CASE (the old figure; per J: model build + files + IPOPT at 200 iterations against a "
               f"0.1 N·m reserve): {t_worst:.1f} s, {t_worst / s11:,.0f} x our sweep() at 11 stiffnesses")
         print("  worst case per J [s]: " + " ".join(f"{t:.2f}" for t in worst["wall_time"].values))
-        print(f"same answers (like for like vs worst case): max |Δa| = {np.max(np.abs(a_fair - a_worst)[ok]):.2e}, "
+        print(f"same answers (solve only vs worst case): max |Δa| = {np.max(np.abs(a_fair - a_worst)[ok]):.2e}, "
               f"max |ΔF| = {np.max(np.abs(f_fair - f_worst).transpose(0, 2, 1)[ok]):.3f} N on the "
               f"{int(ok.sum())} reachable samples; {np.max(np.abs(a_fair - a_worst)[~ok]) if (~ok).any() else 0:.2e} "
               f"on the {int((~ok).sum())} unreachable ones")
