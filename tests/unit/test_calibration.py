@@ -468,7 +468,8 @@ def test_emg_test_curves_have_a_bounded_delay_per_muscle_and_round_trip(tmp_path
     again = C.Calibration.load(cal.save(tmp_path / "cal.json"))
     assert again.settings.test_curves == "emg" and again.step_h == cal.step_h
     assert again.metrics.joint_r2 == pytest.approx(cal.metrics.joint_r2, abs=1e-12)
-    assert "test_curves" not in C.CalibrationSettings().to_dict()  # default files keep their layout
+    assert "test_curves" not in C.CalibrationSettings(variant="paper").to_dict()  # paper files keep their layout
+    assert C.CalibrationSettings.from_dict(C.CalibrationSettings().to_dict()) == C.CalibrationSettings()
 
 
 def test_emg_test_curves_in_the_paper_variant_use_the_default_delay(gait):
@@ -476,3 +477,51 @@ def test_emg_test_curves_in_the_paper_variant_use_the_default_delay(gait):
 
     cal = C.calibrate(gait, C.CalibrationSettings(popsize=6, maxiter=10, test_curves="emg"), variant="paper")
     assert cal.metrics.n_unknowns_h == 8 and cal.step_h.delays == (EMD_DEFAULT,) * 4
+
+
+# ---- the improved objective's extra terms (issue 11 item 1) --------------------------------
+def test_knee_share_term_is_zero_inside_the_band_and_the_rms_outside():
+    from exotendon.calibration.objective import knee_share_error
+
+    t = np.linspace(0.0, 1.0, 100, endpoint=False)
+    knee = 0.5 * np.sin(2 * np.pi * t)
+    assert knee_share_error(knee[None], knee)[0] == 0.0           # matches the measured moment
+    assert knee_share_error(0.4 * knee[None], knee)[0] == 0.0     # a share of it
+    over = knee_share_error(knee[None] + 0.1, knee)[0]            # 0.1 above wherever knee ≥ 0 ...
+    outside = np.where(knee >= 0, 0.1, np.maximum(knee - (knee + 0.1), 0) + np.maximum(knee + 0.1, 0))
+    assert over == pytest.approx(np.sqrt(np.mean(outside**2)), rel=1e-12)
+    assert knee_share_error(-knee[None], knee)[0] == pytest.approx(np.sqrt(np.mean(knee**2)), rel=1e-12)
+
+
+def test_emg_term_is_scale_free_and_one_for_uncorrelated_curves():
+    from exotendon.calibration.objective import emg_disagreement, regularization
+
+    t = np.linspace(0.0, 1.0, 100, endpoint=False)
+    ref = np.vstack([np.sin(2 * np.pi * t), np.cos(2 * np.pi * t)])
+    a = np.stack([0.1 + 0.2 * ref, np.stack([np.cos(2 * np.pi * t), ref[1]])])  # (2, 2, N)
+    d = emg_disagreement(a, ref, np.array([1.0, 1.0]))
+    assert d[0] == pytest.approx(0.0, abs=1e-12)
+    assert d[1] == pytest.approx(0.5, abs=1e-12)  # muscle 0 uncorrelated (1 − r² = 1), muscle 1 exact
+    assert emg_disagreement(a, ref, np.zeros(2)).tolist() == [0.0, 0.0]
+    assert regularization(np.ones((1, 4)))[0] == 0.0
+    assert regularization(np.full((1, 2), np.e))[0] == pytest.approx(1.0)
+
+
+def test_extra_terms_vanish_for_a_knee_target_equal_to_the_biarticular_moment(gait):
+    s = C.CalibrationSettings(popsize=6, maxiter=2)
+    p = CP.Problem.build(gait, CP.resolve_model(gait, s)[0])
+    assert p.settings.test_curves == "emg" and p.n_shape == 4
+    lo, hi = p.bounds[:, 0], p.bounds[:, 1]
+    shape_rows = p.bounds[-3 * 4 - 4:-3 * 4]
+    assert shape_rows.tolist() == [[-3.0, 0.0]] * 4  # Lloyd & Besier 2003
+    x = (0.5 * (lo + hi))[:, None]
+    fwd = CP.step_h_forward(p, x)
+    knee = (fwd["knee_moment"][0] * p.biarticular[:, None]).sum(axis=0) / p.settings.model_mass
+    m, n = x[p.scale_rows[0]], x[p.scale_rows[1]]
+    unit = CP.with_scales(p, np.delete(x, p.scale_rows, axis=0), np.ones(1), np.ones(1))
+    matched = dataclasses.replace(p, knee_target=knee / m[0])  # m = n here
+    assert m[0] == n[0]
+    terms = CP.extra_terms(matched, CP.step_h_forward(matched, unit), m, n)
+    assert terms["knee"][0] == pytest.approx(0.0, abs=1e-12)
+    off = CP.extra_terms(dataclasses.replace(p, knee_target=-knee / m[0]), CP.step_h_forward(p, unit), m, n)
+    assert off["knee"][0] > 0.0

@@ -30,12 +30,14 @@ from .. import muscle as _muscle
 from .. import parameters as _parameters
 from ..activation import periodic_shift, test_activations
 from ..curves import get_curve_set
-from ..emg import (EMD_DEFAULT, EMD_MAX, EMD_MIN, EmgSettings, crosstalk_report, delay_envelopes,
-                   first_order_dynamics, process_envelopes, shape_factor_map)
+from ..emg import (EMD_DEFAULT, EMD_MAX, EMD_MIN, SHAPE_FACTOR_MAX, SHAPE_FACTOR_MIN, EmgSettings,
+                   crosstalk_report, delay_envelopes, first_order_dynamics, process_envelopes,
+                   shape_factor_map)
 from ..errors import ExotendonError, ParameterError
 from ..anatomical_model import anatomical_model
 from ..geometry import HipGeometry, PathGeometry
 from .no_emg import has_emg, so_test_activations
+from .objective import W_EMG, W_KNEE, W_REG, emg_disagreement, knee_share_error, regularization
 from .settings import (
     CALIBRATION_STAGES,
     DE_MUTATION,
@@ -68,7 +70,9 @@ def step_h_bounds(gait, variant: str = "improved", geometry=None, test_curves: s
     bounds are each lever arm's β⁰ range (eq. 18 for the built-in set) intersected with the box
     that keeps every β_ij(t) = β⁰_ij + κ_ij θ_j(t) within [BETA_MARGIN, π − BETA_MARGIN] over the
     cycle.  With ``test_curves="emg"`` the one delay d is replaced by one per muscle,
-    ``[d_1 … d_M]`` within [EMD_MIN, EMD_MAX] = [10, 100] ms (exotendon.emg).
+    ``[d_1 … d_M]`` within [EMD_MIN, EMD_MAX] = [10, 100] ms (exotendon.emg), and the offsets
+    are followed by one activation shape factor per muscle, ``[A_1 … A_M]`` within [−3, 0]
+    (Lloyd & Besier 2003).
 
     Raises
     ------
@@ -103,6 +107,8 @@ def step_h_bounds(gait, variant: str = "improved", geometry=None, test_curves: s
         n = len(geometry.names)
         delays = [(EMD_MIN, EMD_MAX)] * n if test_curves == "emg" else [DELAY_BOUNDS]
         rows += delays + [GAIN_BOUNDS] * n + [OFFSET_BOUNDS] * n
+        if test_curves == "emg":  # the shape factor A per muscle (Lloyd & Besier 2003)
+            rows += [(SHAPE_FACTOR_MIN, SHAPE_FACTOR_MAX)] * n
         if isinstance(geometry, PathGeometry):  # the subject's model: per-muscle strength,
             # l0 and tendon slack factors around the model's values
             near = (1.0 - SUBJECT_L0_RELATIVE_RANGE, 1.0 + SUBJECT_L0_RELATIVE_RANGE)
@@ -150,6 +156,8 @@ def resolve_model(gait, settings: CalibrationSettings, muscles=None, geometry=No
     if mass is None:
         mass = PAPER_MODEL_MASS if lever_arms else float(getattr(gait, "mass", None) or PAPER_MODEL_MASS)
     changes = {"model_mass": float(mass)}
+    if settings.test_curves == "auto":  # the EMG chain where there is measured EMG to process
+        changes["test_curves"] = "emg" if settings.variant == "improved" and has_emg(gait) else "raw"
     if lever_arms and settings.anatomy != "paper":
         changes["anatomy"] = "paper"
     return settings.replace(**changes), muscles, geometry
@@ -179,6 +187,15 @@ class Problem:
     flexor: np.ndarray  # (M,) bool: hip flexor (scaled by m), else extensor (n)
     n_beta: int  # B, the number of lever-arm angles
     crosstalk: Any = None  # exotendon.emg.CrosstalkReport of the gait's EMG channels (or None)
+    emg_reference: Any = None  # (M, N) processed EMG envelope of the muscle-level metric
+    emg_weight: Any = None  # (M,) 1 where the EMG is measured (the EMG term), else 0
+    knee_target: Any = None  # (N,) measured knee moment [N·m/kg] (None: not known)
+    biarticular: Any = None  # (M,) bool: crosses the knee
+
+    @property
+    def n_shape(self) -> int:
+        """Shape-factor unknowns: one per muscle with ``test_curves = "emg"`` (improved variant)."""
+        return self.flexor.size if (self.settings.test_curves == "emg" and self.settings.variant == "improved") else 0
 
     @property
     def n_delays(self) -> int:
@@ -189,7 +206,8 @@ class Problem:
     def n_subject_factors(self) -> int:
         """Per-muscle strength, l0 and tendon-slack factors in the unknowns (3 M for the subject
         anatomy's improved variant, else 0)."""
-        base = self.n_beta + 2 + (self.n_delays + 2 * self.flexor.size if self.settings.variant == "improved" else 0)
+        base = self.n_beta + 2 + (self.n_delays + 2 * self.flexor.size + self.n_shape
+                                  if self.settings.variant == "improved" else 0)
         return int(self.bounds.shape[0] - base)
 
     @property
@@ -221,12 +239,18 @@ class Problem:
         if settings.test_curves == "emg":  # exotendon.emg steps 1-2, 4-5 (docs/emg.md)
             # the dynamics and shape factor are fixed and time-invariant, so they commute with
             # the periodic delay (exactly for whole-sample delays): run them once here, and
-            # only the per-muscle delays (the unknowns) per candidate in step_h_activation
+            # only the per-muscle delays and shape factors (the unknowns) per candidate in
+            # step_h_activation
             chain = _CHAIN
             u = first_order_dynamics(process_envelopes(emg, chain), chain.tau_activation, chain.tau_deactivation,
                                      float(gait.stride_time))
-            emg = shape_factor_map(np.clip(u, 0.0, 1.0), chain.shape_factor)
+            emg = np.clip(u, 0.0, 1.0)
         crosstalk = _crosstalk(gait, test)
+        measured = np.asarray(test["measured"].values, dtype=bool) & has_emg(gait)
+        # the muscle-level metric's reference (results.processed_emg: minimum removed, peak 1, 40 ms)
+        reference = delay_envelopes(process_envelopes(np.asarray(test.values, dtype=float)), EMD_DEFAULT,
+                                    float(gait.stride_time))
+        knee = getattr(gait, "knee_moment", None)
         return cls(
             gait=gait,
             settings=settings,
@@ -248,6 +272,10 @@ class Problem:
             flexor=np.array([a == "flexor" for a in muscles_h.hip_action]),
             n_beta=geometry.n_beta,
             crosstalk=crosstalk,
+            emg_reference=reference,
+            emg_weight=measured.astype(float),
+            knee_target=None if knee is None else np.asarray(knee, dtype=float),
+            biarticular=np.asarray(muscles_h.crosses_knee, dtype=bool),
         )
 
 
@@ -276,28 +304,34 @@ def unpack(problem: Problem, x: np.ndarray) -> dict[str, np.ndarray]:
         d, nd = nb + 2, problem.n_delays
         delay = x[d:d + nd].T if emg_curves else x[d]  # (P, M) or (P,)
         gain, offset = x[d + nd:d + nd + nm].T, x[d + nd + nm:d + nd + 2 * nm].T
+        k = d + nd + 2 * nm
+        shape = x[k:k + problem.n_shape].T if problem.n_shape else np.zeros((p, nm))
     else:
         delay = np.full((p, nm), EMD_DEFAULT) if emg_curves else np.zeros(p)
         gain, offset = np.ones((p, nm)), np.zeros((p, nm))
+        shape = np.zeros((p, nm))
     if problem.n_subject_factors:  # subject anatomy, improved: strength, l0, L_s factors (P, M)
         strength, l0_factor, slack_factor = x[-3 * nm:-2 * nm].T, x[-2 * nm:-nm].T, x[-nm:].T
     else:
         strength = l0_factor = slack_factor = np.ones((p, nm))
     scale = np.stack([m if flex else n for flex in problem.flexor], axis=-1) * strength  # (P, M)
     return {"beta0": beta0, "scale": scale, "delay": delay, "gain": gain, "offset": offset,
-            "strength": strength, "l0_factor": l0_factor, "slack_factor": slack_factor}
+            "shape": shape, "strength": strength, "l0_factor": l0_factor, "slack_factor": slack_factor}
 
 
 def step_h_activation(problem: Problem, delay: np.ndarray, gain: np.ndarray,
-                       offset: np.ndarray) -> np.ndarray:
+                       offset: np.ndarray, shape: np.ndarray | None = None) -> np.ndarray:
     """``a = o + (1 − o) g e(t − d)``, shape (P, M, N).
 
     With ``test_curves = "emg"``, ``e`` is the exotendon.emg activation of the processed
-    envelopes (first-order dynamics, fixed) and ``d`` the per-muscle delays ``delay`` (P, M),
-    applied to the whole population at once (:func:`exotendon.emg.delay_envelopes`).
+    envelopes (first-order dynamics, fixed), ``d`` the per-muscle delays ``delay`` (P, M),
+    applied to the whole population at once (:func:`exotendon.emg.delay_envelopes`), then the
+    per-muscle shape factors ``shape`` (P, M) (:func:`exotendon.emg.shape_factor_map`).
     """
     if problem.settings.test_curves == "emg":
         e = delay_envelopes(problem.emg, np.asarray(delay, float), float(problem.gait.stride_time))
+        if shape is not None:
+            e = shape_factor_map(np.clip(e, 0.0, 1.0), np.asarray(shape, float)[..., None])
         return offset[..., None] + (1.0 - offset[..., None]) * gain[..., None] * e
     shift = np.asarray(delay, dtype=float) / float(problem.gait.stride_time) * problem.emg.shape[-1]
     e = periodic_shift(problem.emg, shift)
@@ -318,7 +352,7 @@ def step_h_forward(problem: Problem, x: np.ndarray) -> dict[str, np.ndarray]:
     arms = geometry_module.moment_arms(problem.hip, problem.knee, geom, beta=u["beta0"])
     # dL_MT/dt = −Σ_j arm_ij θ̇_j (what geometry.mtu_velocity computes; arms reused)
     vmt = -(arms.knee * problem.knee_velocity + arms.hip * problem.hip_velocity)
-    arms = arms.hip
+    knee_arms, arms = arms.knee, arms.hip
     arrays = problem.arrays_h
     if problem.n_subject_factors:
         arrays = dataclasses.replace(
@@ -332,13 +366,14 @@ def step_h_forward(problem: Problem, x: np.ndarray) -> dict[str, np.ndarray]:
     l0 = np.asarray(arrays.optimal_fiber_length, dtype=float) * np.cos(np.asarray(arrays.pennation_angle))
     stretch = ((lmt - np.asarray(arrays.tendon_slack_length, dtype=float)[..., None])
                / np.asarray(l0)[..., None]).max(axis=-1)
-    a = step_h_activation(problem, u["delay"], u["gain"], u["offset"])
+    a = step_h_activation(problem, u["delay"], u["gain"], u["offset"], u["shape"])
     rel = (u["scale"] / problem.base_scale)[..., None]  # (P, M, 1)
     force = rel * coef.force(a)
     muscle_moment = arms * force  # (P, M, N) N·m
     model = (muscle_moment.sum(axis=-2) + problem.passive) / problem.settings.model_mass
     return {"model": model, "force": force, "activation": a, "muscle_moment": muscle_moment,
-            "mtu_length": lmt, "mtu_velocity": vmt, "fiber_stretch": stretch}
+            "mtu_length": lmt, "mtu_velocity": vmt, "fiber_stretch": stretch,
+            "knee_moment": knee_arms * force, "unknowns": u}
 
 
 def step_h_rmse(problem: Problem, x: np.ndarray) -> np.ndarray:
@@ -399,8 +434,32 @@ def optimal_scales(problem: Problem, z: np.ndarray) -> dict[str, np.ndarray]:
     if problem.n_subject_factors:  # keep the step-H l0 / L_s factors physiological
         excess = np.maximum(np.broadcast_to(fwd["fiber_stretch"], (p, flex.size)) - MAX_WALKING_FIBER_STRETCH, 0.0)
         penalty = STRETCH_PENALTY * excess.sum(axis=-1)
-    return {"m": cm[k, cols], "n": cn[k, cols], "rmse": np.where(np.isfinite(rmse), rmse, 1e6),
-            "penalty": penalty}
+    m_best, n_best = cm[k, cols], cn[k, cols]
+    terms = {"knee": np.zeros(p), "emg": np.zeros(p), "regularization": np.zeros(p)}
+    if problem.settings.variant == "improved":
+        terms = extra_terms(problem, fwd, m_best, n_best)
+        penalty = penalty + W_KNEE * terms["knee"] + W_EMG * terms["emg"] + W_REG * terms["regularization"]
+    return {"m": m_best, "n": n_best, "rmse": np.where(np.isfinite(rmse), rmse, 1e6),
+            "penalty": np.where(np.isfinite(penalty), penalty, 1e6), **terms}
+
+
+def extra_terms(problem: Problem, fwd: dict, m: np.ndarray, n: np.ndarray) -> dict[str, np.ndarray]:
+    """The improved variant's knee, EMG and regularization terms (:mod:`.objective`), (P,) each.
+
+    ``fwd`` is the forward model at the unit scales of :func:`optimal_scales`; the knee moment is
+    rescaled to the candidate's m and n (forces are linear in them).
+    """
+    u = fwd["unknowns"]
+    p = m.size
+    out = {"knee": np.zeros(p), "emg": np.zeros(p), "regularization": np.zeros(p)}
+    if problem.knee_target is not None and np.any(problem.biarticular):
+        sel = np.where(problem.flexor[None, :], m[:, None], n[:, None]) / problem.base_scale  # (P, M)
+        knee = (fwd["knee_moment"] * (sel * problem.biarticular)[..., None]).sum(axis=1)
+        out["knee"] = knee_share_error(knee / problem.settings.model_mass, problem.knee_target)
+    out["emg"] = emg_disagreement(fwd["activation"], problem.emg_reference, problem.emg_weight)
+    if problem.n_subject_factors:
+        out["regularization"] = regularization(u["strength"], u["l0_factor"], u["slack_factor"])
+    return out
 
 
 def solve_step_h(problem: Problem, report: ProgressReporter | None = None) -> np.ndarray:

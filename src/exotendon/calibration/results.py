@@ -378,6 +378,8 @@ def step_h_parameters(problem: Problem, x: np.ndarray) -> StepHParameters:
     delay = np.asarray(u["delay"][0], dtype=float)
     if delay.ndim:  # test_curves = "emg": one delay per muscle
         extra["delays"] = tuple(float(v) for v in delay)
+    if problem.n_shape:
+        extra["shape_factor"] = tuple(float(v) for v in u["shape"][0])
     return StepHParameters(
         beta0=tuple(u["beta0"][0]), flexor_scale=float(x[i_m]), extensor_scale=float(x[i_n]),
         delay=float(delay.mean()) if delay.ndim else float(delay), gain=tuple(u["gain"][0]), offset=tuple(u["offset"][0]), **extra,
@@ -388,6 +390,8 @@ def x_of(problem: Problem, h: StepHParameters) -> np.ndarray:
     x = [*h.beta0, h.flexor_scale, h.extensor_scale]
     if problem.settings.variant == "improved":
         x += [*(h.delays if problem.settings.test_curves == "emg" else (h.delay,)), *h.gain, *h.offset]
+        if problem.n_shape:
+            x += list(h.shape_factor) if h.shape_factor else [0.0] * problem.n_shape
     if problem.n_subject_factors:
         x += [*h.strength, *h.l0_factor, *h.slack_factor]
     return np.asarray(x, dtype=float)

@@ -48,7 +48,9 @@ VARIANTS: tuple[str, ...] = ("paper", "improved")
 #: paper uses them (the improved variant adds one delay, gains and baselines); ``"emg"`` the
 #: exotendon.emg chain (docs/emg.md: per-channel minimum removed, peak-normalized, a delay per
 #: muscle within [10, 100] ms, first-order activation dynamics at their cited defaults).
-TEST_CURVES: tuple[str, ...] = ("raw", "emg")
+#: ``"auto"`` (default): ``"emg"`` for the improved variant on a trial with measured EMG, else
+#: ``"raw"`` (the paper variant, and the static-optimization curves of a trial without EMG).
+TEST_CURVES: tuple[str, ...] = ("auto", "raw", "emg")
 OBJECTIVES: tuple[str, ...] = ("metabolic", "seed", "tracking")
 #: Default step-I objective (see docs/calibration.md for why).
 DEFAULT_OBJECTIVE = "metabolic"
@@ -295,11 +297,13 @@ class CalibrationSettings:
     emg_map : mapping or pairs
         Muscle -> EMG channel name for :func:`exotendon.activation.test_activations`; stored as
         (muscle, channel) pairs (sorted when given as a mapping), so settings stay hashable.
-    test_curves : {"raw", "emg"}
+    test_curves : {"auto", "raw", "emg"}
         Step-H test curves (:data:`TEST_CURVES`). ``"emg"``: baseline-removed, normalized
-        envelopes through a per-muscle delay (unknowns of the improved variant, bounded 10–100
-        ms; 40 ms fixed in the paper variant) and first-order activation dynamics (cited fixed
-        defaults, docs/emg.md); the iliopsoas timing pattern goes through the same chain.
+        envelopes through a per-muscle delay and shape factor (unknowns of the improved variant,
+        bounded 10–100 ms and [−3, 0]; 40 ms and 0 fixed in the paper variant) and first-order
+        activation dynamics (cited fixed defaults, docs/emg.md); the iliopsoas timing pattern
+        goes through the same chain. ``"auto"`` (default) is resolved by the calibration:
+        ``"emg"`` for the improved variant on a trial with EMG, else ``"raw"``.
     model : ModelSettings
         Curves, tendon, pennation, model mass; also readable flat (``settings.tendon``).
 
@@ -319,7 +323,8 @@ class CalibrationSettings:
     emg_map: tuple[tuple[str, str], ...] = custom(_emg_map, "a table muscle = \"channel\"",
                                                   "muscle -> EMG channel", default=(), dump=dict)
     model: ModelSettings = field(default_factory=ModelSettings)
-    test_curves: str = choice(TEST_CURVES, "raw", "step-H test curves: 'raw' (the paper's) or 'emg' "
+    test_curves: str = choice(TEST_CURVES, "auto", "step-H test curves: 'auto' (emg with measured EMG in "
+                              "the improved variant, else raw), 'raw' (the paper's) or 'emg' "
                               "(exotendon.emg: baseline, normalization, per-muscle delay, dynamics)")
 
     def __post_init__(self) -> None:
@@ -336,6 +341,8 @@ class CalibrationSettings:
                 )
             # the paper variant is the paper's whole model: it implies the paper anatomy
             object.__setattr__(self, "model", dataclasses.replace(self.model, anatomy="paper"))
+        if self.variant == "paper" and self.test_curves == "auto":  # exactly the paper's curves
+            object.__setattr__(self, "test_curves", "raw")
         check_fields(self)
 
     # the flat view read by the sweep, the OpenSim export and the report
@@ -351,14 +358,15 @@ class CalibrationSettings:
         # the anatomy is saved with the geometry (a lever-arm geometry is the paper's; a path
         # geometry records its source), so the layout of calibration.json is unchanged
         out = {k: ([list(p) for p in self.emg_map] if k == "emg_map" else getattr(self, k)) for k in _FLAT_ORDER}
-        if self.test_curves != "raw":  # files of the default scheme keep their layout
+        if self.test_curves != "raw":  # files of the paper's scheme keep their layout
             out["test_curves"] = self.test_curves
         return out
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "CalibrationSettings":
-        """Inverse of :meth:`to_dict` (the flat section of every calibration.json written so far)."""
-        return cls.from_options(**dict(data))
+        """Inverse of :meth:`to_dict` (the flat section of every calibration.json written so far;
+        a file without ``test_curves`` was written with the ``"raw"`` curves)."""
+        return cls.from_options(**{"test_curves": "raw", **dict(data)})
 
     def replace(self, **changes: Any) -> "CalibrationSettings":
         """A copy with fields of this class or of :class:`ModelSettings` changed by name.
@@ -423,9 +431,12 @@ class StepHParameters:
                                                "(empty: none)", default=())
     delays: tuple[float, ...] = quantity("s", *DELAY_BOUNDS, "per-muscle electromechanical delay "
                                          "(test_curves = 'emg'; empty: the one delay)", default=())
+    shape_factor: tuple[float, ...] = quantity("1", -3.0, 0.0, "per-muscle activation shape factor A "
+                                               "(test_curves = 'emg'; empty: none, linear)", default=(),
+                                               source="Lloyd & Besier 2003")
 
     def __post_init__(self) -> None:
-        for name in ("beta0", "gain", "offset", "strength", "l0_factor", "slack_factor", "delays"):
+        for name in ("beta0", "gain", "offset", "strength", "l0_factor", "slack_factor", "delays", "shape_factor"):
             object.__setattr__(self, name, tuple(float(v) for v in np.ravel(getattr(self, name))))
         if len(self.gain) != len(self.offset) or not self.gain:
             raise ParameterError(

@@ -1,0 +1,116 @@
+"""The extra terms of the improved variant's step-H objective (issue 11; docs/calibration.md).
+
+The improved variant minimizes, per candidate (the whole population in one NumPy call),
+
+    f = RMSE_hip + W_KNEE · E_knee + W_EMG · E_emg + W_REG · E_reg  (+ the fiber-stretch soft bound)
+
+- ``RMSE_hip`` [N·m/kg]: eq. (17), with m and n solved exactly for the hip moment;
+- ``E_knee`` [N·m/kg] (:func:`knee_share_error`): the RMS over the cycle of the part of the
+  biarticular muscles' knee moment (rectus femoris, hamstrings) that lies outside the band
+  between 0 and the measured net knee moment.  The rest of the knee moment belongs to the
+  uniarticular knee muscles the model does not have (vasti, biceps femoris short head) and to
+  gastrocnemius; it is not costed.  Zero whenever the biarticular moment is a share (0…100 %)
+  of the measured one, in particular when it matches it;
+- ``E_emg`` [1] (:func:`emg_disagreement`): mean over the muscles with measured EMG of
+  ``1 − r²`` between the model activation and the processed EMG envelope (the reference of the
+  muscle-level metric, ``results.processed_emg``).  Pearson r² is scale-free, so the unknown EMG
+  amplitude (the gains) is not constrained by it: only timing and shape (delay, shape factor);
+- ``E_reg`` [1] (:func:`regularization`): mean squared log of the strength, l0 and tendon-slack
+  factors (0 at the subject's model), a small pull towards the measured anatomy.
+
+Examples
+--------
+>>> import numpy as np
+>>> knee = np.array([0.2, -0.3, 0.1])
+>>> float(knee_share_error(knee[None], knee)[0])        # the biarticular moment matches: 0
+0.0
+>>> round(float(knee_share_error(np.array([[0.4, -0.3, -0.1]]), knee)[0]), 4)
+0.1291
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["W_KNEE", "W_EMG", "W_REG", "knee_share_error", "emg_disagreement", "regularization"]
+
+#: Weight of the knee-share term (N·m/kg per N·m/kg: the same units as the hip RMSE). Our choice,
+#: not a literature value: at 1 the hamstrings' early-stance co-contraction (against the
+#: measured knee extension moment) is suppressed and the hip fit drops to R² 0.92 on the default
+#: cycle; at 0.3 the biarticular knee error halves (0.078 -> 0.045 N·m/kg) at R² 0.94.
+W_KNEE = 0.3
+#: Weight of the EMG term [N·m/kg per unit of 1 − r²]. Our choice, not a literature value: a
+#: muscle whose activation has lost all correlation with its EMG (1 − r² = 1) costs like
+#: 0.1 N·m/kg of hip RMSE; at 0.05 the rajagopal2016 rectus femoris r² stays at 0.22.
+W_EMG = 0.1
+#: Weight of the regularization [N·m/kg per unit mean (log factor)²]. Our choice, small: a factor
+#: of 1.5 (log² = 0.16) on every muscle costs 0.008 N·m/kg. It also sets the seed spread: at 0.01
+#: the metabolic energy at J = 0 spread 13 % over 5 seeds (80–92 J, a flat valley of the fit), at
+#: 0.05 about 3 %.
+W_REG = 0.05
+
+
+def knee_share_error(biarticular: np.ndarray, measured: np.ndarray) -> np.ndarray:
+    """RMS [same units] of the biarticular knee moment outside the band [0, measured].
+
+    Parameters
+    ----------
+    biarticular : ndarray, shape (P, N)
+        Knee moment of the biarticular muscles per candidate (flexion +).
+    measured : ndarray, shape (N,)
+        Measured net knee moment (flexion +), same units.
+
+    Returns
+    -------
+    ndarray, shape (P,)
+    """
+    measured = np.asarray(measured, dtype=float)
+    lo, hi = np.minimum(measured, 0.0), np.maximum(measured, 0.0)
+    b = np.asarray(biarticular, dtype=float)
+    out = np.maximum(b - hi, 0.0) + np.maximum(lo - b, 0.0)
+    return np.sqrt(np.mean(out**2, axis=-1))
+
+
+def emg_disagreement(activation: np.ndarray, reference: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Weighted mean over muscles of ``1 − r²`` (Pearson) of activation vs reference, (P,).
+
+    Parameters
+    ----------
+    activation : ndarray, shape (P, M, N)
+    reference : ndarray, shape (M, N)
+        Processed EMG envelopes.
+    weights : ndarray, shape (M,)
+        1 for a muscle with measured EMG, 0 otherwise (all 0: the term is 0).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ref = np.array([[0.0, 1.0, 0.0, 0.5]])
+    >>> float(emg_disagreement(0.2 + 0.3 * ref[None], ref, np.ones(1))[0])   # affine: r² = 1
+    0.0
+    """
+    w = np.asarray(weights, dtype=float)
+    if not w.sum() > 0:
+        return np.zeros(np.shape(activation)[0])
+    a = np.asarray(activation, dtype=float)
+    a = a - a.mean(axis=-1, keepdims=True)
+    r = np.asarray(reference, dtype=float)
+    r = r - r.mean(axis=-1, keepdims=True)
+    num = (a * r).sum(axis=-1)
+    den = np.sqrt((a * a).sum(axis=-1) * (r * r).sum(axis=-1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r2 = np.where(den > 0, (num / np.where(den > 0, den, 1.0)) ** 2, 0.0)
+    return ((1.0 - r2) * w).sum(axis=-1) / w.sum()
+
+
+def regularization(*factors: np.ndarray) -> np.ndarray:
+    """Mean squared log over every factor array (each (P, M)), shape (P,); 0 at factors of 1.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> float(regularization(np.ones((1, 4)), np.ones((1, 4)))[0])
+    0.0
+    """
+    logs = np.concatenate([np.log(np.asarray(f, dtype=float)) for f in factors], axis=-1)
+    return np.mean(logs**2, axis=-1)
