@@ -110,7 +110,7 @@ def test_beta_box_keeps_beta_t_inside_open_interval(gait):
 
 
 def test_fitted_parameters_within_bounds(gait, improved_cal):
-    box = C.step_h_bounds(gait, "improved")
+    box = C.step_h_bounds(gait, "improved", test_curves=improved_cal.settings.test_curves)
     x = CR.x_of(CP.Problem.build(gait, improved_cal.settings, muscles_h=improved_cal.start_muscles),
                 improved_cal.step_h)
     assert np.all(x >= box[:, 0]) and np.all(x <= box[:, 1])
@@ -127,7 +127,7 @@ def test_paper_variant_has_exactly_eight_unknowns(paper_cal, improved_cal):
     # the paper variant prescribes the test activations unchanged
     ts = paper_cal.timeseries
     np.testing.assert_array_equal(ts.step_h_activation.values, ts.test_activation.values)
-    assert improved_cal.metrics.n_unknowns_h == 17
+    assert improved_cal.metrics.n_unknowns_h == 24
 
 
 def test_force_scales_group_flexors_and_extensors(paper_cal):
@@ -337,14 +337,14 @@ def test_rigid_tracking_step_i_keeps_the_step_h_l0_of_the_subject_anatomy(gait):
 
 def test_compare_variants_table_side_by_side(gait):
     default = C.compare_variants(gait, settings=QUICK, seed=2)
-    assert default.paper.metrics.n_unknowns_h == 8 and default.improved.metrics.n_unknowns_h == 23
+    assert default.paper.metrics.n_unknowns_h == 8 and default.improved.metrics.n_unknowns_h == 30
     assert isinstance(default.improved.geometry, G.PathGeometry)
     both = C.compare_variants(gait, settings=QUICK.replace(anatomy="paper"), seed=2)
     table = both.table()
     assert list(table.variant.values) == ["paper", "improved"]
     assert table.joint_rmse.sel(variant="paper") == both.paper.metrics.joint_rmse
     assert table.joint_rmse.sel(variant="improved") == both.improved.metrics.joint_rmse
-    assert both.paper.metrics.n_unknowns_h == 8 and both.improved.metrics.n_unknowns_h == 17
+    assert both.paper.metrics.n_unknowns_h == 8 and both.improved.metrics.n_unknowns_h == 24
 
 
 def test_emg_map_reaches_step_h_and_survives_save_load(tmp_path, gait):

@@ -12,7 +12,8 @@ Which model is calibrated (``ModelSettings.anatomy``, issue 10):
     strength factor (``STRENGTH_FACTOR_BOUNDS``) and l0 and tendon-slack factors within
     ±``SUBJECT_L0_RELATIVE_RANGE`` (15 %) of the model, with a soft bound keeping the walking
     fiber stretch below ``MAX_WALKING_FIBER_STRETCH`` (1.2 l0); step I keeps l0 and L_s in the
-    same ±15 % box. Unknowns: m, n, delay, 4 gains, 4 baselines, 12 factors (23).
+    same ±15 % box. Unknowns: m, n, delay, 4 gains, 4 baselines, 12 factors (23); with EMG (the
+    default, ``test_curves = "emg"``) 4 delays and 4 shape factors (30; docs/calibration.md).
 ``"paper"``
     The paper's model, described below: lever arms with calibrated β⁰, the paper subject's
     parameters (``parameters.luo2022_subject``), the Riener & Edrich 1999 passive moment.
