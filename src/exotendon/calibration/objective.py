@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["W_KNEE", "W_EMG", "W_REG", "knee_share_error", "emg_disagreement", "regularization"]
+__all__ = ["W_KNEE", "W_EMG", "W_REG", "W_EFFORT", "knee_share_error", "emg_disagreement", "regularization"]
 
 #: Weight of the knee-share term (N·m/kg per N·m/kg: the same units as the hip RMSE). Our choice,
 #: not a literature value: at 1 the hamstrings' early-stance co-contraction (against the
@@ -48,6 +48,9 @@ W_EMG = 0.1
 #: the metabolic energy at J = 0 spread 13 % over 5 seeds (80–92 J, a flat valley of the fit), at
 #: 0.05 about 3 %.
 W_REG = 0.05
+#: Weight of the effort term [N·m/kg per unit mean a²] (mean over muscles and the cycle of the
+#: squared step-H activation). Our choice: a tie-breaker for the F_max × gain valley.
+W_EFFORT = 0.05
 
 
 def knee_share_error(biarticular: np.ndarray, measured: np.ndarray) -> np.ndarray:

@@ -32,12 +32,12 @@ from ..activation import periodic_shift, test_activations
 from ..curves import get_curve_set
 from ..emg import (EMD_DEFAULT, EMD_MAX, EMD_MIN, SHAPE_FACTOR_MAX, SHAPE_FACTOR_MIN, EmgSettings,
                    crosstalk_report, delay_envelopes, first_order_dynamics, process_envelopes,
-                   shape_factor_map)
+                   shape_factor_map, spectral_delay)
 from ..errors import ExotendonError, ParameterError
 from ..anatomical_model import anatomical_model
 from ..geometry import HipGeometry, PathGeometry
 from .no_emg import has_emg, so_test_activations
-from .objective import W_EMG, W_KNEE, W_REG, emg_disagreement, knee_share_error, regularization
+from .objective import W_EFFORT, W_EMG, W_KNEE, W_REG, emg_disagreement, knee_share_error, regularization
 from .settings import (
     CALIBRATION_STAGES,
     DE_MUTATION,
@@ -188,7 +188,7 @@ class Problem:
     n_beta: int  # B, the number of lever-arm angles
     crosstalk: Any = None  # exotendon.emg.CrosstalkReport of the gait's EMG channels (or None)
     emg_reference: Any = None  # (M, N) processed EMG envelope of the muscle-level metric
-    emg_weight: Any = None  # (M,) 1 where the EMG is measured (the EMG term), else 0
+    emg_weight: Any = None  # (M,) weight of each muscle in the EMG term (1 with EMG, else 0)
     knee_target: Any = None  # (N,) measured knee moment [N·m/kg] (None: not known)
     biarticular: Any = None  # (M,) bool: crosses the knee
 
@@ -246,7 +246,10 @@ class Problem:
                                      float(gait.stride_time))
             emg = np.clip(u, 0.0, 1.0)
         crosstalk = _crosstalk(gait, test)
-        measured = np.asarray(test["measured"].values, dtype=bool) & has_emg(gait)
+        # the EMG term covers every muscle whose test curve comes from EMG: the measured channels
+        # and the iliopsoas's published timing pattern (itself from fine-wire EMG); without
+        # measured EMG (static-optimization curves) it is off
+        measured = np.full(len(muscles_h), has_emg(gait))
         # the muscle-level metric's reference (results.processed_emg: minimum removed, peak 1, 40 ms)
         reference = delay_envelopes(process_envelopes(np.asarray(test.values, dtype=float)), EMD_DEFAULT,
                                     float(gait.stride_time))
@@ -329,7 +332,8 @@ def step_h_activation(problem: Problem, delay: np.ndarray, gain: np.ndarray,
     per-muscle shape factors ``shape`` (P, M) (:func:`exotendon.emg.shape_factor_map`).
     """
     if problem.settings.test_curves == "emg":
-        e = delay_envelopes(problem.emg, np.asarray(delay, float), float(problem.gait.stride_time))
+        # a Fourier phase shift: smooth in d, so the L-BFGS-B polish can move the delays
+        e = spectral_delay(problem.emg, np.asarray(delay, float), float(problem.gait.stride_time))
         if shape is not None:
             e = shape_factor_map(np.clip(e, 0.0, 1.0), np.asarray(shape, float)[..., None])
         return offset[..., None] + (1.0 - offset[..., None]) * gain[..., None] * e
@@ -435,10 +439,11 @@ def optimal_scales(problem: Problem, z: np.ndarray) -> dict[str, np.ndarray]:
         excess = np.maximum(np.broadcast_to(fwd["fiber_stretch"], (p, flex.size)) - MAX_WALKING_FIBER_STRETCH, 0.0)
         penalty = STRETCH_PENALTY * excess.sum(axis=-1)
     m_best, n_best = cm[k, cols], cn[k, cols]
-    terms = {"knee": np.zeros(p), "emg": np.zeros(p), "regularization": np.zeros(p)}
+    terms = {"knee": np.zeros(p), "emg": np.zeros(p), "regularization": np.zeros(p), "effort": np.zeros(p)}
     if problem.settings.variant == "improved":
         terms = extra_terms(problem, fwd, m_best, n_best)
-        penalty = penalty + W_KNEE * terms["knee"] + W_EMG * terms["emg"] + W_REG * terms["regularization"]
+        penalty = penalty + (W_KNEE * terms["knee"] + W_EMG * terms["emg"] + W_REG * terms["regularization"]
+                             + W_EFFORT * terms["effort"])
     return {"m": m_best, "n": n_best, "rmse": np.where(np.isfinite(rmse), rmse, 1e6),
             "penalty": np.where(np.isfinite(penalty), penalty, 1e6), **terms}
 
@@ -451,14 +456,17 @@ def extra_terms(problem: Problem, fwd: dict, m: np.ndarray, n: np.ndarray) -> di
     """
     u = fwd["unknowns"]
     p = m.size
-    out = {"knee": np.zeros(p), "emg": np.zeros(p), "regularization": np.zeros(p)}
+    out = {"knee": np.zeros(p), "emg": np.zeros(p), "regularization": np.zeros(p), "effort": np.zeros(p)}
+    sel = np.where(problem.flexor[None, :], m[:, None], n[:, None]) / problem.base_scale  # (P, M)
     if problem.knee_target is not None and np.any(problem.biarticular):
-        sel = np.where(problem.flexor[None, :], m[:, None], n[:, None]) / problem.base_scale  # (P, M)
         knee = (fwd["knee_moment"] * (sel * problem.biarticular)[..., None]).sum(axis=1)
         out["knee"] = knee_share_error(knee / problem.settings.model_mass, problem.knee_target)
     out["emg"] = emg_disagreement(fwd["activation"], problem.emg_reference, problem.emg_weight)
     if problem.n_subject_factors:
         out["regularization"] = regularization(u["strength"], u["l0_factor"], u["slack_factor"])
+    # effort: F_max and the EMG gain trade off (force ∝ scale · g), a valley the hip moment
+    # cannot resolve; the least activation breaks the tie (the static-optimization criterion)
+    out["effort"] = np.mean(fwd["activation"] ** 2, axis=(-2, -1))
     return out
 
 

@@ -46,6 +46,7 @@ from .crosstalk import EMG_NEIGHBOURS, CrosstalkPair, CrosstalkReport, canonical
 from .dynamics import (
     delay_envelopes,
     first_order_dynamics,
+    spectral_delay,
     normalize,
     recursive_coefficients,
     recursive_filter,
@@ -75,6 +76,7 @@ __all__ = [
     "remove_baseline",
     "normalize",
     "delay_envelopes",
+    "spectral_delay",
     "recursive_filter",
     "recursive_coefficients",
     "first_order_dynamics",

@@ -13,7 +13,7 @@ import numpy as np
 from ..errors import GaitDataError, ParameterError
 from .settings import BASELINES, NORMALIZATIONS, SHAPE_FACTOR_MAX, SHAPE_FACTOR_MIN, UNIT_TOL
 
-__all__ = ["as_envelopes", "remove_baseline", "normalize", "delay_envelopes", "recursive_coefficients",
+__all__ = ["as_envelopes", "remove_baseline", "normalize", "delay_envelopes", "spectral_delay", "recursive_coefficients",
            "recursive_filter", "first_order_dynamics", "shape_factor_map", "shape_factor_derivative"]
 
 
@@ -143,6 +143,45 @@ def delay_envelopes(envelopes: Any, delay: Any, cycle_time_s: float) -> np.ndarr
     j1 = base + np.mod(np.arange(n) - whole[..., None].astype(np.intp) - 1, n)
     flat = e.ravel()
     return (1.0 - frac) * flat[j0] + frac * flat[j1]
+
+
+def spectral_delay(envelopes: Any, delay: Any, cycle_time_s: float) -> np.ndarray:
+    """Per-muscle periodic delay ``e_m(t - d_m)`` by a Fourier phase shift, clipped to [0, 1].
+
+    Smooth in ``d`` (linear interpolation, :func:`delay_envelopes`, has a kink at every whole
+    sample), so a gradient-based polish can move the delays; exact for whole-sample delays. The
+    band-limited interpolant can overshoot a little between samples, hence the clip.
+
+    Parameters
+    ----------
+    envelopes : array_like, shape (M, N)
+        Periodic envelopes in [0, 1] on the cycle grid.
+    delay : float or array_like, shape (M,) or (P, M)
+        Delay per muscle [s].
+    cycle_time_s : float
+        Stride time [s].
+
+    Returns
+    -------
+    numpy.ndarray, shape (M, N) or (P, M, N)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> e = 0.5 + 0.5 * np.sin(2 * np.pi * np.arange(8) / 8)
+    >>> np.allclose(spectral_delay(e[None], 0.25, 1.0)[0], np.roll(e, 2))
+    True
+    """
+    e = as_envelopes(envelopes)
+    m, n = e.shape
+    d = np.asarray(delay, dtype=float)
+    if not np.all(np.isfinite(d)):
+        raise ParameterError(f"delay = {d.tolist()} s; expected finite delays")
+    d = np.broadcast_to(d, d.shape[:-1] + (m,)) if d.ndim else np.full(m, float(d))
+    k = np.arange(n // 2 + 1)
+    phase = np.exp(-2j * np.pi * k * (d / cycle_time_s)[..., None])  # (..., M, K)
+    out = np.fft.irfft(np.fft.rfft(e, axis=-1) * phase, n=n, axis=-1)
+    return np.clip(out, 0.0, 1.0)
 
 
 # --------------------------------------------------------------------------- 4 dynamics
