@@ -238,3 +238,28 @@ def test_reference_normalization_through_the_chain_and_default_crosstalk_channel
     vl = np.exp(-((PHASE - 0.1) / 0.05) ** 2)
     rep = crosstalk_report({"rectus_femoris": vl + 0.01 * PHASE, "vastus_lateralis": vl, "soleus": vl})
     assert list(rep.floors) == ["rectus_femoris"] and rep.flagged == ("rectus_femoris",)
+
+
+def test_spectral_delay_is_exact_on_whole_samples_and_smooth_in_the_delay():
+    from exotendon.emg import delay_envelopes, spectral_delay
+
+    n, T = 100, 1.0
+    t = np.arange(n) / n
+    e = np.vstack([0.5 + 0.4 * np.sin(2 * np.pi * t) + 0.1 * np.cos(6 * np.pi * t)])
+    for k in (0, 3, 17):
+        np.testing.assert_allclose(spectral_delay(e, k * T / n, T), np.roll(e, k, axis=-1), atol=1e-12)
+    # a population of delays (P, M) -> (P, M, N), equal to linear interpolation within its error
+    d = np.array([[0.0123], [0.047]])
+    out = spectral_delay(e, d, T)
+    assert out.shape == (2, 1, n)
+    np.testing.assert_allclose(out, delay_envelopes(e, d, T), atol=2e-3)
+    # left and right derivatives in d at a whole sample agree (linear interpolation's do not)
+    h, d0 = 1e-4, 0.03
+
+    def slopes(f):
+        left = (f(e, d0, T) - f(e, d0 - h, T)) / h
+        right = (f(e, d0 + h, T) - f(e, d0, T)) / h
+        return np.abs(left - right).max()
+
+    assert slopes(spectral_delay) < 1e-2
+    assert slopes(delay_envelopes) > 0.1  # a kink of 0.49 here

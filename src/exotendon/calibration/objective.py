@@ -2,7 +2,8 @@
 
 The improved variant minimizes, per candidate (the whole population in one NumPy call),
 
-    f = RMSE_hip + W_KNEE · E_knee + W_EMG · E_emg + W_REG · E_reg  (+ the fiber-stretch soft bound)
+    f = RMSE_hip + W_KNEE · E_knee + W_EMG · E_emg + W_REG · E_reg + W_EFFORT · E_effort
+        (+ the fiber-stretch soft bound)
 
 - ``RMSE_hip`` [N·m/kg]: eq. (17), with m and n solved exactly for the hip moment;
 - ``E_knee`` [N·m/kg] (:func:`knee_share_error`): the RMS over the cycle of the part of the
@@ -11,12 +12,15 @@ The improved variant minimizes, per candidate (the whole population in one NumPy
   uniarticular knee muscles the model does not have (vasti, biceps femoris short head) and to
   gastrocnemius; it is not costed.  Zero whenever the biarticular moment is a share (0…100 %)
   of the measured one, in particular when it matches it;
-- ``E_emg`` [1] (:func:`emg_disagreement`): mean over the muscles with measured EMG of
+- ``E_emg`` [1] (:func:`emg_disagreement`): mean over the muscles whose test curve comes from
+  EMG (the measured channels and the iliopsoas's published fine-wire timing pattern) of
   ``1 − r²`` between the model activation and the processed EMG envelope (the reference of the
   muscle-level metric, ``results.processed_emg``).  Pearson r² is scale-free, so the unknown EMG
   amplitude (the gains) is not constrained by it: only timing and shape (delay, shape factor);
 - ``E_reg`` [1] (:func:`regularization`): mean squared log of the strength, l0 and tendon-slack
-  factors (0 at the subject's model), a small pull towards the measured anatomy.
+  factors (0 at the subject's model), a small pull towards the measured anatomy;
+- ``E_effort`` [1]: mean squared step-H activation, a tie-breaker: F_max and the EMG gain trade
+  off (the active force goes with scale × gain), a valley the hip moment cannot resolve.
 
 Examples
 --------
