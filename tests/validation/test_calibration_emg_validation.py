@@ -85,8 +85,8 @@ def test_five_seed_joint_r2_spread_and_activations(five_seeds):
         _assert_unit_interval(c)
 
 
-@pytest.mark.xfail(strict=True, reason="the metabolic energy at J = 0 spreads about 10 % over 5 seeds "
-                   "(82–91 J): a flat valley of the fit (docs/calibration.md)")
+@pytest.mark.xfail(strict=True, reason="the metabolic energy at J = 0 spreads about 8 % over 5 seeds "
+                   "(78–85 J): a flat valley of the fit (docs/calibration.md)")
 def test_five_seed_energy_spread(five_seeds):
     _, _, energy = five_seeds
     assert (energy.max() - energy.min()) / energy.mean() <= 0.05
