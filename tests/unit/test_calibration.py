@@ -321,9 +321,6 @@ def test_rigid_tracking_step_i_inverts_step_h_exactly(gait):
     assert np.all(scores["tracking"] < 1e-9)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 11 objective: with the EMG chain the QUICK fit leaves the "
-                   "hamstrings at 59-63 % GC where |f_L f_V| < ACTIVE_MULTIPLIER_FLOOR (the inverse "
-                   "floors it, b = 0.005-0.14 vs a = 0.15-0.18); to be looked at, not loosened")
 def test_rigid_tracking_step_i_keeps_the_step_h_l0_of_the_subject_anatomy(gait):
     """The subject anatomy fits l0 in step H (factor within ±15 %); with the rigid tendon the
     ``tracking`` step I returns that l0 and b(t) = a(t)."""

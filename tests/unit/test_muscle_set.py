@@ -83,8 +83,8 @@ def test_five_muscle_set_from_data(table):
 
 def test_five_muscle_calibration(five):
     cal = five
-    # unknowns: 7 β⁰, m, n, delay, 5 gains, 5 baselines
-    assert cal.metrics.n_unknowns_h == 7 + 2 + 1 + 5 + 5
+    # unknowns: 7 β⁰, m, n, 5 delays, 5 gains, 5 baselines, 5 shape factors (EMG chain, issue 11)
+    assert cal.metrics.n_unknowns_h == 7 + 2 + 5 + 5 + 5 + 5
     assert len(cal.step_h.beta0) == 7 and len(cal.step_h.gain) == 5
     ts = cal.timeseries
     assert list(ts.muscle.values) == list(cal.muscles.names)

@@ -80,7 +80,7 @@ def test_improved_variant_reaches_the_paper_bar_on_the_default_cycle(improved, r
     m = improved.metrics
     assert m.joint_pearson_r2 >= PAPER_JOINT_PEARSON_R2
     assert m.joint_rmse <= PAPER_JOINT_RMSE
-    assert m.n_unknowns_h == 23  # m, n, delay, 4 gains, 4 baselines, 3 × 4 muscle factors; no β
+    assert m.n_unknowns_h == 30  # m, n, 4 delays, 4 gains, 4 baselines, 4 shape factors, 3 × 4 muscle factors; no β
     # the delay found is a physiological electromechanical delay (bounded 0-100 ms)
     assert 0.0 <= improved.step_h.delay <= 0.100
 
@@ -90,7 +90,7 @@ def test_improved_paper_anatomy_reaches_the_paper_bar_on_the_default_cycle(impro
     m = improved_paper.metrics
     assert m.joint_pearson_r2 >= PAPER_JOINT_PEARSON_R2
     assert m.joint_rmse <= PAPER_JOINT_RMSE
-    assert m.n_unknowns_h == 17
+    assert m.n_unknowns_h == 24  # 6 β, m, n, 4 delays, 4 gains, 4 baselines, 4 shape factors
     # the delay found is a physiological electromechanical delay (bounded 0-100 ms)
     assert 0.0 <= improved_paper.step_h.delay <= 0.100
 
