@@ -18,6 +18,8 @@ Commands (docs/cli.md has the details)::
                   [--stiffness ...] [--engagement-angle-deg START:STOP:STEP] [--redistribution ...]
                   [--seed N] [--quiet] [--force]
     exotendon figures RESULTS.nc [--out DIR] [--force]
+    exotendon population [--subjects N] [--scheduler ADDRESS] [--workers N] ...; exotendon sensitivity [--base-samples N] ...
+    exotendon design --robust [--population DIR] [--quantile Q]       (docs/population.md)
     exotendon export-osim CALIBRATION.json --out MODEL.osim [--stiffness J] [--force]
     exotendon --version
 
@@ -57,6 +59,7 @@ from .cli_options import (  # the shared options, by their names in this module
     DATA as _DATA, CONFIG as _CONFIG, OUT as _OUT, STIFF as _STIFF, REDIS as _REDIS, SEED as _SEED, QUIET as _QUIET, COORDS as _COORDS, MOMENTS as _MOMENTS, EMG as _EMG, WINDOW as _WINDOW, SIDE as _SIDE, MASS as _MASS, HEIGHT as _HEIGHT, EMG_MAP as _EMG_MAP, FORCE as _FORCE,
     OSIM as _OSIM, ANATOMY as _ANATOMY, data_options as _data_options, model_options as _model_options,
 )
+from .cli_population import POPULATION as _POPULATION, QUANTILE as _QUANTILE, ROBUST as _ROBUST, register, robust_design_command
 from .errors import ExotendonError
 from .study import (  # noqa: F401  (file names and writers, re-exported from where they were)
     CALIBRATION_FILE, CALIBRATION_GROUP, DESIGN_FIGURE, DESIGN_FILE, DESIGN_SUMMARY_JSON, FIGURES_DIR,
@@ -380,8 +383,15 @@ def design(
     anatomy: Optional[str] = _ANATOMY,
     quiet: bool = _QUIET,
     force: bool = _FORCE,
+    robust: bool = _ROBUST,
+    population: Optional[Path] = _POPULATION,
+    quantile: Optional[float] = _QUANTILE,
 ) -> None:
-    """Map stiffness × engagement angle (design.design_map): design.nc, design_summary.json, figures/design_map.png."""
+    """Map stiffness × engagement angle (design.design_map): design.nc, design_summary.json, figures/design_map.png;
+    with --robust, the design of largest expected saving over a virtual population (docs/population.md)."""
+    if robust or population is not None or quantile is not None:
+        return robust_design_command(population=population, quantile=quantile, out=out, config=config, quiet=quiet,
+                                     force=force)
     calibration_file = user_path(calibration_file)
     if calibration_file is not None:
         for option, value in (("--data", data), ("--seed", seed), *_data_options(
@@ -500,6 +510,9 @@ def export_osim(
     )
     if not quiet:
         print(f"exotendon: wrote {path}")
+
+
+register(app)  # exotendon population, exotendon sensitivity (cli_population)
 
 
 # ----------------------------------------------------------------------------- entry point

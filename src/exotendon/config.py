@@ -11,6 +11,9 @@ read by :func:`exotendon._fields.from_table` and validated once, from the field 
 * ``[spring]``: a class of :data:`exotendon.spring.SPRINGS` (``sweep(..., spring=)``, the design map)
 * ``[design]``: :class:`exotendon.design.DesignSettings` (``design_map(calibration, settings)``)
 * ``[output]``: :class:`OutputSettings` (:meth:`exotendon.study.Study.save`)
+* ``[population]``, ``[sensitivity]``, ``[cluster]``: :class:`exotendon.population.PopulationSettings`,
+  :class:`exotendon.global_sensitivity.SensitivitySettings`, :class:`exotendon.cluster.ClusterSettings`
+  (``exotendon population``, ``sensitivity``, ``design --robust``; docs/population.md)
 
 Keys are the field names; an angle stored in rad is written in degrees under ``<name>_deg``.
 ``[spring] kind`` (default ``"linear"``) picks the spring class from ``SPRINGS``; the other
@@ -50,6 +53,9 @@ from ._design_grid import MAX_ENGAGEMENT_ANGLE_VALUES, DesignSettings
 from ._files import refuse_special_file
 from ._fields import check_fields, flag, from_table, optional_path, replace_from_table, table_keys, to_table
 from .calibration import CalibrationSettings, ModelSettings
+from .cluster import ClusterSettings
+from .global_sensitivity import SensitivitySettings
+from .population.settings import PopulationSettings
 from .errors import ConfigError, ExotendonError, ParameterError
 from .readers import DataSettings
 from .readers.settings import check_data_sources
@@ -115,10 +121,12 @@ class OutputSettings:
 #: Settings class of each table (``[spring]``: :data:`exotendon.spring.SPRINGS` by ``kind``).
 _CLASSES: Mapping[str, type] = {
     "data": DataSettings, "model": ModelSettings, "calibration": CalibrationSettings, "sweep": SweepSettings,
-    "design": DesignSettings, "output": OutputSettings,
+    "design": DesignSettings, "output": OutputSettings, "population": PopulationSettings,
+    "sensitivity": SensitivitySettings, "cluster": ClusterSettings,
 }
 #: The tables of a settings file, in file order.
-TABLES: tuple[str, ...] = ("data", "model", "calibration", "sweep", "spring", "design", "output")
+TABLES: tuple[str, ...] = ("data", "model", "calibration", "sweep", "spring", "design", "output", "population",
+                           "sensitivity", "cluster")
 #: Tables whose paths are relative to the settings file (every table but ``[output]``).
 INPUT_TABLES: tuple[str, ...] = tuple(t for t in TABLES if t != "output")
 #: Keys that moved to another table: ``(table, key) -> new place``.
@@ -156,6 +164,9 @@ class StudySettings:
     spring: Any = field(default_factory=LinearTorsionalSpring)
     design: DesignSettings = field(default_factory=DesignSettings)
     output: OutputSettings = field(default_factory=OutputSettings)
+    population: PopulationSettings = field(default_factory=PopulationSettings)
+    sensitivity: SensitivitySettings = field(default_factory=SensitivitySettings)
+    cluster: ClusterSettings = field(default_factory=ClusterSettings)
     #: the file the settings were read from (None: built in code)
     source: Path | None = None
 

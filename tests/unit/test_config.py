@@ -41,10 +41,13 @@ def test_default_file_equals_code_defaults():
     assert dataclasses.replace(cfg, source=None) == RunConfig()
     # every key of the file is a documented key (the file is the example of docs/cli.md)
     doc = tomllib.loads(default_config_path().read_text())
-    assert set(doc) == {"data", "model", "calibration", "sweep", "spring", "design", "output"}
+    # (issue 15 added [population], [sensitivity] and [cluster])
+    assert set(doc) == {"data", "model", "calibration", "sweep", "spring", "design", "output", "population",
+                        "sensitivity", "cluster"}
     # and it spells out every key the settings classes declare (the optional [data] keys, and the
     # [model] keys whose default is "not given" — model_mass, osim, issue 10 — as comments)
-    optional = {"data": set(table_key_names()["data"]), "model": {"model_mass", "osim"}}
+    optional = {"data": set(table_key_names()["data"]), "model": {"model_mass", "osim"},
+                "population": {"data_folder"}}
     for table, keys in table_key_names().items():
         missing = set(keys) - set(doc[table])
         assert missing == optional.get(table, set()), (table, missing)

@@ -52,11 +52,16 @@ LAYERS: dict[str, int] = {
     # 4 I/O of studies and settings: OpenSim files and models,
     #   the study settings (config imports the settings classes of layers 1-3)
     "opensim": 4, "opensim_io": 4, "config": 4,
+    # issue 15: the dask runner and Zarr store; virtual populations and global sensitivity (their
+    #   settings are [cluster], [population], [sensitivity] tables of config, same layer, no cycle)
+    "cluster": 4, "population": 4, "global_sensitivity": 4,
     # 5 outputs: the study object writes figures and the report, so it sits beside them
     #   (it imports plots and report; they never import it)
     "plots": 5, "report": 5, "study": 5,
+    "population.plots": 5, "global_sensitivity.plots": 5,  # issue 15: their figures
     # 6 command line
     "cli": 6, "cli_guards": 6, "cli_options": 6, "cli_progress": 6, "__main__": 6,
+    "cli_population": 6,  # issue 15: population, sensitivity, design --robust
 }
 
 MAX_LINES = 600

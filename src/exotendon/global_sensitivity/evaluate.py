@@ -72,7 +72,9 @@ SENSITIVITY_ZOOM = (1, 41)
 DELAY_RESOLUTION = 0.001
 #: Re-evaluated (delayed) calibrations kept per worker process.
 _CACHE_SIZE = 256
-_DELAYED: dict[tuple[int, int], Calibration] = {}
+#: (id of the nominal dict, delay step) -> (that dict, kept alive so that its id is not reused;
+#: the re-evaluated calibration)
+_DELAYED: dict[tuple[int, int], tuple[Mapping[str, Any], Calibration]] = {}
 #: Width of the error text stored per sample.
 ERROR_WIDTH = 200
 
@@ -132,8 +134,8 @@ def _delayed(nominal: Mapping[str, Any], inputs: Sequence[SensitivityInput], val
             path.write_text(json.dumps(d))
             if len(_DELAYED) >= _CACHE_SIZE:
                 _DELAYED.clear()
-            _DELAYED[key] = Calibration.load(path)
-    return _DELAYED[key]
+            _DELAYED[key] = (nominal, Calibration.load(path))
+    return _DELAYED[key][1]
 
 
 def _scaled_geometry(geometry: Any, factor: float) -> Any:
