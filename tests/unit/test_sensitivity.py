@@ -22,7 +22,8 @@ def test_inputs_have_ranges_and_sources():
     assert all(i.low < i.high and i.source for i in inputs)
     p = problem(inputs)
     factors = [i for i in inputs if i.log]
-    assert all(math.isclose(b[0], -b[1]) for i, b in zip(inputs, p["bounds"]) if i.kind in ("l0", "slack"))
+    assert all(b == [math.log(i.low), math.log(i.high)] for i, b in zip(inputs, p["bounds"]) if i.log)
+    assert all(b == [i.low, i.high] for i, b in zip(inputs, p["bounds"]) if not i.log)
     assert all(i.low * i.high == pytest.approx(1.0) for i in factors if i.kind == "strength")  # ×2/3 … ×1.5
     x = sample_inputs(SensitivitySettings(base_samples=16), inputs)
     assert x.shape == (16 * 18, 16)
@@ -83,7 +84,7 @@ def test_the_delay_shifts_the_step_h_activation(default_calibration):
 
 
 def test_each_muscle_keeps_its_moment(default_calibration):
-    inputs = default_inputs()
+    inputs = tuple(i for i in default_inputs() if i.kind != "electromechanical_delay")  # the calibrated delay
     names = [i.name for i in inputs]
     values = _nominal_values(default_calibration, inputs)
     values[names.index("moment_arm_scale")] = 1.1

@@ -1,0 +1,62 @@
+"""A 2-worker dask LocalCluster in CI (issue 15): a tiny population gives the same Dataset on the
+cluster as in-process; a task whose worker dies is retried and the run completes."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+pytest.importorskip("distributed")
+
+from exotendon.cluster import ClusterSettings, open_client, run_blocks  # noqa: E402
+from exotendon.population import PopulationSettings, run_population  # noqa: E402
+
+#: A tiny population: 2 subjects, a short calibration, a 3 × 3 map (≈ 10 CPU-s in all).
+TINY = PopulationSettings(subjects=2, popsize=4, maxiter=2, stiffness_stop=40.0, stiffness_step=20.0,
+                          engagement_angle_stop_deg=2.0, engagement_angle_step_deg=2.0)
+CLUSTER = ClusterSettings(n_workers=2, retries=2)
+
+
+@pytest.fixture(scope="module")
+def cluster_client():
+    with open_client(CLUSTER) as client:
+        yield client
+
+
+def test_population_on_two_workers_equals_serial(tmp_path, cluster_client):
+    assert len(cluster_client.scheduler_info()["workers"]) == 2
+    on_cluster = run_population(TINY, store=tmp_path / "c.zarr",
+                                cluster=ClusterSettings(scheduler=cluster_client.scheduler.address))
+    serial = run_population(TINY, store=tmp_path / "s.zarr", cluster=ClusterSettings(serial=True))
+    calibration_time = ["calibration_time"]
+    xr.testing.assert_identical(on_cluster.drop_vars(calibration_time), serial.drop_vars(calibration_time))
+    assert (on_cluster["error"].values == "").all() and on_cluster["done"].values.all()
+    assert np.isfinite(on_cluster["energy"].values).all()
+
+
+def _die_once(items, marker):
+    """Kill this worker the first time it runs (the marker file says it has), then square."""
+    marker = Path(marker)
+    if not marker.exists():
+        marker.write_text(str(os.getpid()))
+        os._exit(1)
+    x = np.asarray(items, dtype=float)
+    return xr.Dataset({"y": ("item", x**2), "error": ("item", np.full(x.size, "", dtype="<U8"))})
+
+
+def test_a_dead_worker_is_retried(tmp_path, cluster_client):
+    import cloudpickle
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers need not import the tests
+    template = xr.Dataset({"y": ("item", np.full(4, np.nan)), "error": ("item", np.full(4, "", dtype="<U8"))})
+    marker = tmp_path / "died"
+    ds = run_blocks(tmp_path / "d.zarr", template, list(range(4)), _die_once, args=(str(marker),), block_size=2,
+                    settings=ClusterSettings(scheduler=cluster_client.scheduler.address, retries=2))
+    assert marker.exists()  # a worker did die
+    np.testing.assert_array_equal(ds["y"].values, np.arange(4.0) ** 2)
+    assert ds["done"].values.all()
