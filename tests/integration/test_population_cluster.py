@@ -60,3 +60,34 @@ def test_a_dead_worker_is_retried(tmp_path, cluster_client):
     assert marker.exists()  # a worker did die
     np.testing.assert_array_equal(ds["y"].values, np.arange(4.0) ** 2)
     assert ds["done"].values.all()
+
+
+def test_population_and_robust_design_commands(tmp_path, capsys):
+    import json
+
+    from exotendon.cli import main
+
+    config = tmp_path / "tiny.toml"
+    config.write_text("[population]\nsubjects = 2\npopsize = 4\nmaxiter = 2\nstiffness_stop = 40.0\n"
+                      "stiffness_step = 20.0\nengagement_angle_stop_deg = 2.0\nengagement_angle_step_deg = 2.0\n"
+                      "[cluster]\nserial = true\n")
+    out = tmp_path / "pop"
+    assert main(["population", "--config", str(config), "--out", str(out), "--quiet"]) == 0
+    assert {p.name for p in out.iterdir()} >= {"population.nc", "population_summary.json", "report.html", "figures"}
+    assert (tmp_path / "pop.zarr").is_dir()  # the store stays beside the folder (a rerun resumes it)
+    summary = json.loads((out / "population_summary.json").read_text())
+    assert summary["evaluated"] == 2 and summary["robust_design"]["subjects"] == 2
+    robust = tmp_path / "robust"
+    assert main(["design", "--robust", "--population", str(out), "--quantile", "0.5", "--out", str(robust),
+                 "--quiet"]) == 0
+    design = json.loads((robust / "robust_design.json").read_text())["robust_design"]
+    assert design["objective"] == "quantile 0.5" and 0.0 <= design["risk_costs_energy"] <= 1.0
+    # bad input: one line, exit 2, nothing written
+    capsys.readouterr()
+    assert main(["design", "--robust", "--quantile", "2", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("exotendon: error: --quantile 2") and err.count("\n") == 1
+    assert not (tmp_path / "x").exists()
+    assert main(["population", "--config", str(config), "--subjects", "3", "--out", str(tmp_path / "y"),
+                 "--store", str(tmp_path / "pop.zarr"), "--quiet"]) == 2  # a store of another run
+    assert "another run" in capsys.readouterr().err
