@@ -246,7 +246,7 @@ def run_blocks(store: str | Path, template: xr.Dataset, items: Sequence[Any],
     finished = n - sum(r.stop - r.start for r in todo)
     if progress is not None:
         progress(finished, n)
-    with open_client(settings) as client:
+    with open_client(settings if todo else ClusterSettings(serial=True)) as client:  # nothing left: no cluster
         if client is None:
             for region in todo:
                 _write(path, evaluate(list(items[region]), *args), dim, region)

@@ -61,6 +61,8 @@ def figure_population(ds: Any, quantile: float | None = None) -> Any:
     axes[3].axvspan(best["stiffness_low"], best["stiffness_high"], color="k", alpha=0.1,
                     label=f"best mean: {best['stiffness']:.0f} N·m/rad (95 % CI)")
     axes[3].axhline(0.0, color="k", lw=0.5)
+    top = max(float(np.quantile(at0, 0.9, axis=0).max()), 1.0)
+    axes[3].set_ylim(-3.0 * top, 1.5 * top)  # the favourable range; the stiff end falls far below
     axes[3].set_xlabel("J (N·m/rad), θe = 0")
     axes[3].set_ylabel("saving (%)")
     axes[3].legend(fontsize=7)
@@ -69,8 +71,8 @@ def figure_population(ds: Any, quantile: float | None = None) -> Any:
         values = np.asarray(s.values, dtype=float)
         obj = values.mean(axis=0) if quantile is None else np.quantile(values, quantile, axis=0)
         im = axes[4].pcolormesh(grid, np.degrees(theta), obj, shading="nearest", cmap="RdBu")
-        vmax = float(np.nanmax(np.abs(obj))) or 1.0
-        im.set_clim(-vmax, vmax)
+        vmax = max(float(np.nanmax(obj)), 0.5)
+        im.set_clim(-vmax, vmax)  # colours resolve the saving; costs beyond −vmax saturate
         axes[4].plot(design.stiffness, math.degrees(design.engagement_angle), "k*", ms=12)
         axes[4].set_xlabel("J (N·m/rad)")
         axes[4].set_ylabel("θe (deg)")
