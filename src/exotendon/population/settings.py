@@ -3,7 +3,7 @@
 Examples
 --------
 >>> s = PopulationSettings(subjects=10)
->>> s.subjects, s.stiffness_grid()[-1], s.engagement_angle_grid_deg().tolist()[:3]
+>>> s.subjects, float(s.stiffness_grid()[-1]), s.engagement_angle_grid_deg().tolist()[:3]
 (10, 300.0, [-10.0, -8.0, -6.0])
 """
 
