@@ -91,3 +91,22 @@ def test_population_and_robust_design_commands(tmp_path, capsys):
     assert main(["population", "--config", str(config), "--subjects", "3", "--out", str(tmp_path / "y"),
                  "--store", str(tmp_path / "pop.zarr"), "--quiet"]) == 2  # a store of another run
     assert "another run" in capsys.readouterr().err
+
+
+def test_sensitivity_command(tmp_path):
+    import json
+
+    from exotendon.cli import main
+
+    config = tmp_path / "tiny.toml"
+    config.write_text("[calibration]\npopsize = 4\nmaxiter = 3\n[sensitivity]\nbase_samples = 4\nresamples = 20\n"
+                      "block_size = 36\n[cluster]\nserial = true\n")
+    out = tmp_path / "sens"
+    assert main(["sensitivity", "--config", str(config), "--out", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "sensitivity_summary.json").read_text())
+    assert summary["evaluations"] == 4 * 18 and summary["failed"] == 0
+    assert set(summary["indices"]) >= {"optimal_stiffness", "saving_at_optimum"}
+    assert len(summary["indices"]["optimal_stiffness"]) == 16  # every input, by total-order index
+    ds = xr.open_dataset(out / "sensitivity.nc")
+    assert ds["x"].shape == (72, 16) and np.isfinite(ds["optimal_stiffness"].values).all()
+    assert (out / "figures" / "sensitivity.png").is_file() and (out / "report.html").is_file()
