@@ -97,7 +97,7 @@ def _report(folder: Path, uncertainty: dict, figure: Path, title: str) -> None:
     import base64
     import html
 
-    from .report import uncertainty_section
+    from .population.report import uncertainty_section
 
     image = base64.b64encode(figure.read_bytes()).decode("ascii")
     (folder / "report.html").write_text(

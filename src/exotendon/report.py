@@ -40,13 +40,13 @@ import numpy as np
 
 from ._json import to_jsonable
 from .names import MUSCLES
+from .population.report import uncertainty_section
 
 if TYPE_CHECKING:  # pragma: no cover
     import xarray as xr
 
 __all__ = [
     "PAPER_SOURCE",
-    "uncertainty_section",
     "PAPER_JOINT_R2",
     "PAPER_JOINT_RMSE_NM_PER_KG",
     "PAPER_MUSCLE_R2",
@@ -520,7 +520,7 @@ def render_report(
         "activation RMSEs are printed in “Nm/kg” and read here as dimensionless. No dataset has "
         "iliopsoas EMG: its test activation is a published timing pattern.</p>",
         _emg_note(summary),
-        uncertainty_section(summary.get("uncertainty")),
+        uncertainty_section(summary.get("uncertainty")),  # issue 15: "" unless the summary has it
         "<h2>Figures</h2>",
     ]
     for stem, path in figures.items():
@@ -549,47 +549,6 @@ def render_report(
     parts.append(_settings_table(summary.get("settings", {}) or {}))
     parts.append(f"<p class='note'>Paper values: {html.escape(PAPER_SOURCE)}.</p>")
     parts.append("</body></html>")
-    return "\n".join(parts)
-
-
-def uncertainty_section(uncertainty: Mapping[str, Any] | None) -> str:
-    """The report's "How sure is the answer?" section (issue 15, docs/population.md): the Sobol
-    indices of J* and of the saving (``uncertainty["sensitivity"]``: sensitivity_summary.json)
-    and the population's numbers (``uncertainty["population"]``: population_summary.json);
-    "" without either.
-
-    Examples
-    --------
-    >>> uncertainty_section(None)
-    ''
-    """
-    if not uncertainty:
-        return ""
-    parts = ["<h2>How sure is the answer? Sensitivity and population</h2>"]
-    sens = uncertainty.get("sensitivity")
-    if sens:
-        parts.append(f"<p>Sobol indices (Saltelli design, N = {sens.get('base_samples')} base samples, "
-                     f"{sens.get('evaluations')} evaluations, {sens.get('failed')} failed; first order ≤ total "
-                     f"order within the intervals: {sens.get('first_order_le_total_within_intervals')}).</p>")
-        for output, rows in (sens.get("indices") or {}).items():
-            if output in ("optimal_stiffness", "saving_at_optimum"):
-                parts.append(f"<p><b>{html.escape(output)}</b></p>" + _table(
-                    ("input", "S1", "± (95 %)", "ST", "± (95 %)"),
-                    ([r["input"], r["S1"], r["S1_conf"], r["ST"], r["ST_conf"]] for r in rows), numeric=(1, 2, 3, 4)))
-    pop = uncertainty.get("population")
-    if pop:
-        j, sv = pop.get("optimal_stiffness_nm_per_rad", {}), pop.get("saving_at_optimum_percent", {})
-        best, rd = pop.get("expected_saving_optimum", {}), pop.get("robust_design", {})
-        parts.append(_table(("quantity (population of %s, %s evaluated)" % (pop.get("subjects"), pop.get("evaluated")),
-                             "median", "5 %", "95 %"),
-                            [["J* at θe = 0 (N·m/rad)", j.get("q50"), j.get("q05"), j.get("q95")],
-                             ["saving at J* (%)", sv.get("q50"), sv.get("q05"), sv.get("q95")]], numeric=(1, 2, 3)))
-        parts.append(f"<p>Largest mean saving at θe = 0: J = {_fmt(best.get('stiffness'))} N·m/rad (95 % CI "
-                     f"{_fmt(best.get('stiffness_low'))}–{_fmt(best.get('stiffness_high'))}). Robust design "
-                     f"({html.escape(str(rd.get('objective')))}): J = {_fmt(rd.get('stiffness_nm_per_rad'))} N·m/rad, "
-                     f"θe = {_fmt(rd.get('engagement_angle_deg'))}°, {_fmt(rd.get('objective_value_percent'), 3)} % "
-                     f"saving; it costs energy for {_fmt(100 * float(rd.get('risk_costs_energy', float('nan'))), 3)} % "
-                     f"of the population.</p>")
     return "\n".join(parts)
 
 
