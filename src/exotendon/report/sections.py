@@ -21,12 +21,13 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional, Sequence
 
 import html
 
+from ..population.report import UNCERTAINTY_TITLE, uncertainty_section
 from .page import Section, html_table
 
 if TYPE_CHECKING:  # pragma: no cover
     import xarray as xr
 
-__all__ = ["SectionBuilder", "SECTION_BUILDERS", "extra_sections", "metabolic_models_section"]
+__all__ = ["SectionBuilder", "SECTION_BUILDERS", "extra_sections", "metabolic_models_section", "uncertainty_builder"]
 
 #: ``(sweep, summary, timeseries) -> Section | None``.
 SectionBuilder = Callable[["xr.Dataset", Mapping[str, Any], Optional["xr.Dataset"]], Optional[Section]]
@@ -67,8 +68,25 @@ def metabolic_models_section(sweep: Any, summary: Mapping[str, Any], timeseries:
     return Section("Energy model: J* under each metabolic model", body)
 
 
+def uncertainty_builder(sweep: Any, summary: Mapping[str, Any], timeseries: Any = None) -> Optional[Section]:
+    """Issue 15: the Sobol indices and the population's numbers of summary ``uncertainty``
+    (:func:`exotendon.population.report.uncertainty_section`); None without it.
+
+    Examples
+    --------
+    >>> uncertainty_builder(None, {}) is None
+    True
+    >>> uncertainty_builder(None, {"uncertainty": {"population": {"subjects": 2, "evaluated": 2}}}).title
+    'How sure is the answer? Sensitivity and population'
+    """
+    body = uncertainty_section(summary.get("uncertainty"))
+    if not body:
+        return None
+    return Section(UNCERTAINTY_TITLE, body.replace(f"<h2>{UNCERTAINTY_TITLE}</h2>", "", 1))
+
+
 #: The builders of every study report, in page order.
-SECTION_BUILDERS: tuple[SectionBuilder, ...] = (metabolic_models_section,)
+SECTION_BUILDERS: tuple[SectionBuilder, ...] = (metabolic_models_section, uncertainty_builder)
 
 
 def extra_sections(sweep: "xr.Dataset", summary: Mapping[str, Any], timeseries: "xr.Dataset | None" = None, *,
