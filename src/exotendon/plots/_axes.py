@@ -13,6 +13,7 @@ Examples
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, Mapping
 
@@ -26,8 +27,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
 __all__ = [
-    "WINDOW_PERCENT", "MUSCLE_LABELS", "CMAP", "STIFFNESS_LABEL", "GC_LABEL", "PANEL", "new_figure", "units_of",
-    "cycle_percent", "closed_cycle", "shade_window", "label_flexion_extension", "stiffness_norm",
+    "WINDOW_PERCENT", "MUSCLE_LABELS", "CMAP", "STIFFNESS_LABEL", "GC_LABEL", "PANEL", "Margins", "MARGINS",
+    "new_figure", "units_of", "cycle_percent", "closed_cycle", "shade_window", "label_flexion_extension", "stiffness_norm",
     "stiffness_lines", "add_colorbar", "panel_title", "per_muscle_cycle_figure", "muscle_panels", "activation_sources",
     "is_published_pattern", "muscles_of", "biarticular_of", "muscle_label", "count_word",
 ]
@@ -54,13 +55,56 @@ PANEL = "abcdefghijklmnopqrstuvwxyz"
 # --------------------------------------------------------------------------- helpers
 
 
-def new_figure(nrows: int, ncols: int, *, width: float, height: float) -> tuple["Figure", np.ndarray]:
+@dataclass(frozen=True)
+class Margins:
+    """Fixed margins of a figure and gaps between its panels, in inches.
+
+    The figures are laid out with these (a plain grid of panels, ``Figure.subplots`` with
+    ``gridspec_kw``) instead of matplotlib's constrained layout, which measures every text of
+    the figure in an extra drawing pass and took about 40 % of a run's drawing time. The defaults
+    hold 10-point tick and axis labels, a 12-point ``suptitle`` over 10-point panel titles;
+    a figure with a colorbar leaves it the space ``Figure.colorbar`` takes from the panels.
+    """
+
+    left: float = 0.85
+    right: float = 0.25
+    bottom: float = 0.55
+    top: float = 0.7
+    wspace: float = 0.9
+    hspace: float = 0.85
+
+    def gridspec(self, nrows: int, ncols: int, width: float, height: float) -> dict[str, float]:
+        """``gridspec_kw`` of ``Figure.subplots``: these margins as fractions of the figure.
+
+        Examples
+        --------
+        >>> Margins(left=1.0, right=1.0, bottom=1.0, top=1.0, wspace=1.0).gridspec(1, 2, 5.0, 4.0)["wspace"]
+        1.0
+        """
+        panel_w = (width - self.left - self.right - (ncols - 1) * self.wspace) / ncols
+        panel_h = (height - self.bottom - self.top - (nrows - 1) * self.hspace) / nrows
+        return {
+            "left": self.left / width, "right": 1.0 - self.right / width,
+            "bottom": self.bottom / height, "top": 1.0 - self.top / height,
+            "wspace": self.wspace / panel_w, "hspace": self.hspace / panel_h,
+        }
+
+
+#: The margins of the figures (inches; see :class:`Margins`).
+MARGINS = Margins()
+
+
+def new_figure(nrows: int, ncols: int, *, width: float, height: float,
+               margins: Margins = MARGINS) -> tuple["Figure", np.ndarray]:
+    """A ``width`` × ``height`` inch figure on the Agg canvas with ``nrows`` × ``ncols``
+    panels laid out with fixed ``margins``; the axes flattened in row order."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(width, height), layout="constrained")
+    fig = Figure(figsize=(width, height))
     FigureCanvasAgg(fig)  # the Agg canvas, explicitly: no pyplot, no global backend change
-    axes = np.atleast_1d(fig.subplots(nrows, ncols, squeeze=False)).ravel()
+    grid = margins.gridspec(nrows, ncols, width, height)
+    axes = np.atleast_1d(fig.subplots(nrows, ncols, squeeze=False, gridspec_kw=grid)).ravel()
     return fig, axes
 
 

@@ -8,11 +8,12 @@ Examples
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ._axes import CMAP, STIFFNESS_LABEL, new_figure, panel_title, units_of
+from ._axes import CMAP, MARGINS, STIFFNESS_LABEL, new_figure, panel_title, units_of
 
 if TYPE_CHECKING:  # pragma: no cover
     import xarray as xr
@@ -37,7 +38,8 @@ def figure_design_map(design: "xr.Dataset") -> "Figure":
     j = np.asarray(design["stiffness"].values, dtype=float)
     theta = np.rad2deg(np.asarray(design["engagement_angle"].values, dtype=float))
     change = np.asarray(design["metabolic_change_percent"].values, dtype=float)
-    fig, axes = new_figure(1, 3, width=17.0, height=5.2)
+    # wide gaps: (a)'s colorbar, then (b)'s right-hand axis, sit between the panels
+    fig, axes = new_figure(1, 3, width=17.0, height=5.2, margins=replace(MARGINS, wspace=1.6))
     ax = axes[0]
     if j.size < 2 or theta.size < 2:
         raise ValueError(

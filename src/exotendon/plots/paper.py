@@ -11,12 +11,13 @@ Examples
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ._axes import (
+    MARGINS,
     PANEL,
     STIFFNESS_LABEL,
     activation_sources,
@@ -364,7 +365,7 @@ def figure_metabolic_energy(sweep: "xr.Dataset") -> "Figure":
     samples (muscles could not supply the demand) are circled."""
     stiffness = np.asarray(sweep["stiffness"].values, dtype=float)
     total = np.asarray(sweep["total_metabolic_energy"].values, dtype=float)
-    fig, axes = new_figure(1, 1, width=8.0, height=5.0)
+    fig, axes = new_figure(1, 1, width=8.0, height=5.0, margins=replace(MARGINS, right=0.85))  # right: the % axis
     ax = axes[0]
     muscles = muscles_of(sweep)
     ax.plot(stiffness, total, color="k", lw=1.8, marker=".", label=f"total ({len(muscles)} muscles)")
