@@ -29,16 +29,17 @@ import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
-from scipy.interpolate import CubicSpline
 
 from ._fields import quantity
 from .errors import GaitDataError
 from .names import MUSCLES
 from .numerics import cycle_grid, periodic_derivative
+
+if TYPE_CHECKING:  # pragma: no cover  (xarray and scipy are imported where they are used)
+    import xarray as xr
 
 __all__ = [
     "Gait",
@@ -110,6 +111,8 @@ def periodic_resample(phase: np.ndarray, values: np.ndarray, n_samples: int) -> 
         return values.copy()
     x = np.append(phase, phase[0] + 1.0)
     y = np.concatenate([values, values[..., :1]], axis=-1)
+    from scipy.interpolate import CubicSpline
+
     spline = CubicSpline(x, y, axis=-1, bc_type="periodic")
     g = np.where(grid < phase[0], grid + 1.0, grid)
     return spline(g)
@@ -376,6 +379,8 @@ class Gait:
         >>> ds.hip_angle.attrs["units"], ds.sizes["cycle"]
         ('rad', 100)
         """
+        import xarray as xr
+
         cycle = ("cycle", self.percent, {"units": "%", "long_name": "gait cycle (right heel strike = 0)"})
         coords: dict[str, Any] = {
             "cycle": cycle,

@@ -26,6 +26,7 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Callable, Mapping
@@ -136,6 +137,7 @@ def save_figures(
     directory: str | Path,
     *,
     dpi: int = 110,
+    workers: int | None = None,
 ) -> FigureFiles:
     """Write every figure of :data:`FIGURES` as ``directory/<stem>.png``.
 
@@ -149,22 +151,35 @@ def save_figures(
         Folder to write into (created if missing).
     dpi : int
         Resolution of the PNGs.
+    workers : int, optional
+        Processes drawing the figures at the same time, this one included (default: the usable
+        cores, at most one per two figures; 1 draws them here, one after the other). The files
+        are the same for any number (:mod:`~exotendon.plots._workers`).
 
     Returns
     -------
     FigureFiles
     """
+    from matplotlib.backends import backend_agg  # noqa: F401  (imported once, before any worker starts)
+
+    from ._workers import default_workers, draw_all
+
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     paths: dict[str, Path] = {}
     captions: dict[str, str] = {}
+    jobs = []
     for spec in FIGURES:
         data = timeseries if spec.needs == "timeseries" else sweep
         if data is None:
             continue
-        fig = spec.make(data)
         path = directory / f"{spec.stem}.png"
-        fig.savefig(path, dpi=dpi)
+        jobs.append(partial(_draw, spec.make, data, path, dpi))
         paths[spec.stem] = path
         captions[spec.stem] = spec.caption
+    draw_all(jobs, workers=default_workers(len(jobs)) if workers is None else workers)
     return FigureFiles(paths=MappingProxyType(paths), captions=MappingProxyType(captions))
+
+
+def _draw(make: Callable[["xr.Dataset"], "Figure"], data: "xr.Dataset", path: Path, dpi: int) -> None:
+    make(data).savefig(path, dpi=dpi)

@@ -27,7 +27,7 @@ __all__ = [
     "RESULTS_FILE", "SUMMARY_JSON", "SUMMARY_CSV", "CALIBRATION_FILE", "TIMESERIES_FILE", "FIGURES_DIR",
     "REPORT_FILE", "CALIBRATION_GROUP", "DESIGN_FILE", "DESIGN_SUMMARY_JSON", "DESIGN_FIGURE", "Progress",
     "StudyFileError", "report_stage", "netcdf_ready", "write_results", "read_results", "read_design", "write_csv",
-    "calibration_parameter_rows", "write_figures",
+    "calibration_parameter_rows", "write_figures", "to_netcdf4",
 ]
 
 #: File names inside a study folder.
@@ -115,10 +115,35 @@ def write_results(path: Path, sweep: "xr.Dataset", timeseries: "xr.Dataset | Non
     root = netcdf_ready(sweep)
     root.attrs.update(extra_attrs or {})
     root.attrs.update(netcdf_format_attrs(RESULTS_FORMAT))
-    root.to_netcdf(path, mode="w", engine="netcdf4")
+    to_netcdf4(root, path, mode="w")
     if timeseries is not None:
-        netcdf_ready(timeseries).to_netcdf(path, mode="a", group=CALIBRATION_GROUP, engine="netcdf4")
+        to_netcdf4(netcdf_ready(timeseries), path, mode="a", group=CALIBRATION_GROUP)
     return Path(path)
+
+
+def to_netcdf4(ds: "xr.Dataset", path: Path, *, mode: str = "w", group: str | None = None) -> None:
+    """``ds.to_netcdf(path, mode=mode, group=group, engine="netcdf4")`` for a Dataset of NumPy
+    arrays, the same file, without the look-up of a dask scheduler that ``to_netcdf`` makes
+    before it writes: it imports dask and dask.distributed when they are installed (0.3 s of a
+    cold ``exotendon run``, for arrays that are never dask arrays here).
+
+    Examples
+    --------
+    >>> import tempfile, xarray as xr
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     to_netcdf4(xr.Dataset({"a": ("x", [1.0, 2.0])}), Path(tmp) / "a.nc")
+    ...     xr.load_dataset(Path(tmp) / "a.nc")["a"].values.tolist()
+    [1.0, 2.0]
+    """
+    from xarray.backends import NetCDF4DataStore
+    from xarray.backends.locks import HDF5_LOCK, NETCDFC_LOCK, combine_locks
+
+    # the lock xarray's netCDF4 backend takes for NETCDF4 files (without the dask write lock)
+    store = NetCDF4DataStore.open(str(path), mode=mode, group=group, lock=combine_locks([NETCDFC_LOCK, HDF5_LOCK]))
+    try:
+        ds.dump_to_store(store, unlimited_dims=ds.encoding.get("unlimited_dims"))
+    finally:
+        store.close()
 
 
 def read_results(path: Path) -> tuple["xr.Dataset", "xr.Dataset | None"]:
