@@ -21,6 +21,8 @@ or must be treated as read-only):
 - ``default_gait``: ``load_gait()``, the built-in cycle.
 - ``default_calibration``: ``calibrate(load_gait())``, the default calibration (improved variant,
   seed 0; the same as ``exotendon run`` without a configuration, ~5 s).
+- ``paper_anatomy_calibration``: ``calibrate(load_gait(), model=ModelSettings(anatomy="paper"))``,
+  the paper's lever-arm model (seed 0).
 - ``default_sweep``: ``sweep(default_calibration)``, the default seed-redistribution sweep
   (0…1000 N·m/rad in steps of 10).
 - ``default_sweep_static_optimization``: the same grid with ``redistribution="static_optimization"``.
@@ -107,6 +109,15 @@ def default_calibration(default_gait):
 
 
 @pytest.fixture(scope="session")
+def paper_anatomy_calibration(default_gait):
+    """``calibrate(load_gait(), model=ModelSettings(anatomy="paper"))``: the default calibration of
+    the paper's lever-arm model (seed 0), computed once per session."""
+    from exotendon.calibration import ModelSettings, calibrate
+
+    return calibrate(default_gait, model=ModelSettings(anatomy="paper"))
+
+
+@pytest.fixture(scope="session")
 def default_sweep(default_calibration):
     """``sweep(default_calibration)``: the default sweep (seed redistribution, 0:1000:10 N·m/rad)."""
     from exotendon.stiffness_sweep import sweep
@@ -120,3 +131,60 @@ def default_sweep_static_optimization(default_calibration):
     from exotendon.stiffness_sweep import sweep
 
     return sweep(default_calibration, redistribution="static_optimization")
+
+
+# ----------------------------------------------------------------------------- xdist scheduling
+#
+# ``--dist loadscope`` (pyproject addopts) sends each test module to one worker, so that its
+# module fixtures (calibrations, OpenSim runs) are computed once. Two refinements, for two
+# workers that finish together:
+#
+# - the modules of SAME_WORKER that share an expensive session fixture are one unit of work;
+# - the modules of SPLIT_BY_PARAMETER are split by the parameter of their module fixture (the
+#   id in brackets): each anatomy of test_opensim_static_optimization.py is one unit of work, so
+#   its two calibrations + OpenSim runs can go to two workers (a module fixture parametrized
+#   over them is computed only for the parameters a worker runs);
+# - the units of work are handed out heaviest first (HEAVY_MODULES: CPU seconds measured on
+#   the shared 2-core machine; only the order matters), the light ones filling the end of the
+#   run, instead of in order of their number of tests.
+
+#: Test modules (and doctest modules) by CPU seconds of a serial run (the order is what counts).
+HEAVY_MODULES: dict[str, float] = {}
+
+#: Modules whose units of work are their module fixture's parameters.
+SPLIT_BY_PARAMETER = frozenset({"tests/validation/test_opensim_static_optimization.py"})
+
+#: Modules that share an expensive session fixture run as one unit of work (one worker computes it).
+SAME_WORKER = {
+    "tests/unit/test_plots.py": "synthetic_figures",
+    "tests/unit/test_report.py": "synthetic_figures",
+}
+
+
+@pytest.hookimpl(optionalhook=True)  # an xdist hook: unknown with -p no:xdist
+def pytest_xdist_make_scheduler(config, log):
+    """``--dist loadscope`` with SPLIT_BY_PARAMETER and heaviest-first (see above)."""
+    if config.getvalue("dist") != "loadscope":
+        return None
+    from xdist.scheduler import LoadScopeScheduling
+
+    class HeaviestFirstScopes(LoadScopeScheduling):
+        def _split_scope(self, nodeid: str) -> str:
+            scope = super()._split_scope(nodeid)
+            if scope in SAME_WORKER:
+                return SAME_WORKER[scope]
+            if scope in SPLIT_BY_PARAMETER and nodeid.endswith("]") and "[" in nodeid:
+                return f"{scope}[{nodeid[nodeid.index('[') + 1:-1]}]"
+            return scope
+
+        @staticmethod
+        def _weight(scope: str) -> float:
+            modules = [m for m, group in SAME_WORKER.items() if group == scope] or [scope.split("::")[0].split("[")[0]]
+            return sum(HEAVY_MODULES.get(m, 0.0) for m in modules)
+
+        def _assign_work_unit(self, node) -> None:
+            heaviest = max(self.workqueue, key=self._weight)  # the first of equals: xdist's order
+            self.workqueue.move_to_end(heaviest, last=False)
+            super()._assign_work_unit(node)
+
+    return HeaviestFirstScopes(config, log)

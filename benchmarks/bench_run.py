@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -40,6 +41,7 @@ from pathlib import Path
 TARGET_S = 5.0  # cold `exotendon run` on 2 cores (issue 13)
 PASS, IMPORT, IMPORT_GAIT = "python -c pass", "python -c 'import exotendon'", "python -c 'import exotendon.gait'"
 CLI = "cold exotendon run (command line)"
+API, REST = "cold run through the API, whole process", "  start-up and exit (process - stages)"
 FIG_NOW, FIG_REF = "figures alone, now", "figures alone, reference (constrained layout, serial)"
 STAGES = ("import", "read", "calibrate", "sweep", "summary", "write", "figures", "report")
 
@@ -50,44 +52,51 @@ STAGES = ("import", "read", "calibrate", "sweep", "summary", "write", "figures",
 def _child_stages(out: str, extra: list[str]) -> None:
     """The study of ``exotendon run [extra]`` through the API, timed stage by stage (JSON on stdout)."""
     t = {"start": time.perf_counter()}
+    c = {"start": _cpu()}
     import exotendon.cli  # noqa: F401  (what the command loads before it starts)
     from exotendon.config import StudySettings
 
     settings = StudySettings()
     if extra:
         settings = _settings_of(extra)
-    t["import"] = time.perf_counter()
+    t["import"], c["import"] = time.perf_counter(), _cpu()
     from exotendon.study import Study, load_data
 
     gait = load_data(settings)
-    t["read"] = time.perf_counter()
+    t["read"], c["read"] = time.perf_counter(), _cpu()
     from exotendon.calibration import calibrate
 
     calibration = calibrate(gait, settings.calibration, model=settings.model)
-    t["calibrate"] = time.perf_counter()
+    t["calibrate"], c["calibrate"] = time.perf_counter(), _cpu()
     from exotendon.stiffness_sweep import sweep
 
     result = sweep(calibration, settings.sweep, spring=settings.spring)
-    t["sweep"] = time.perf_counter()
+    t["sweep"], c["sweep"] = time.perf_counter(), _cpu()
     study = Study.from_results(calibration, result, settings, gait)
-    t["summary"] = time.perf_counter()
-    marks: dict[tuple[str, float], float] = {}
+    t["summary"], c["summary"] = time.perf_counter(), _cpu()
+    marks: dict[tuple[str, float], tuple[float, float]] = {}
 
     def progress(stage: str, fraction: float) -> None:
-        marks.setdefault((stage.split()[0], fraction), time.perf_counter())
+        marks.setdefault((stage.split()[0], fraction), (time.perf_counter(), _cpu()))
 
     folder = Path(out)
     folder.mkdir(parents=True)
     study.write(folder, progress=progress)
-    end = time.perf_counter()
-    t["write"] = marks.get(("Drawing", 0.0), end)
-    t["figures"] = marks.get(("Drawing", 1.0), end)
-    t["report"] = end
-    times, previous = {}, t["start"]
+    end = (time.perf_counter(), _cpu())
+    (t["write"], c["write"]) = marks.get(("Drawing", 0.0), end)
+    (t["figures"], c["figures"]) = marks.get(("Drawing", 1.0), end)
+    (t["report"], c["report"]) = end
+    times, previous = {}, "start"
     for stage in STAGES:
-        times[stage] = t[stage] - previous
-        previous = t[stage]
+        times[stage] = t[stage] - t[previous]
+        times[f"{stage} cpu"] = c[stage] - c[previous]
+        previous = stage
     print(json.dumps(times))
+
+
+def _cpu() -> float:
+    """CPU seconds of this process and of its finished children (the forked figure workers)."""
+    return time.process_time() + _children_cpu()
 
 
 def _settings_of(extra: list[str]):
@@ -141,18 +150,27 @@ def _child_figures(results: str, mode: str) -> None:
         if "workers" in inspect.signature(plots.save_figures).parameters:
             kwargs["workers"] = 1
     with tempfile.TemporaryDirectory(prefix="exotendon-bench-fig-") as tmp:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), _cpu()
         plots.save_figures(sweep, timeseries, Path(tmp) / "figures", **kwargs)
-        print(json.dumps({"figures": time.perf_counter() - t0}))
+        print(json.dumps({"figures": time.perf_counter() - t0, "figures cpu": _cpu() - c0}))
 
 
 # ----------------------------------------------------------------------------- the parent
 
 
-def _timed(cmd: list[str]) -> tuple[float, str]:
-    t0 = time.perf_counter()
+def _children_cpu() -> float:
+    """CPU seconds (user + system) of the finished child processes of this one (and theirs)."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def _timed(cmd: list[str], cpu: dict[str, list[float]] | None = None, label: str = "") -> tuple[float, str]:
+    """Run ``cmd``; its wall time and stdout (and its CPU time appended to ``cpu[label]``)."""
+    c0, t0 = _children_cpu(), time.perf_counter()
     res = subprocess.run(cmd, capture_output=True, text=True)
     wall = time.perf_counter() - t0
+    if cpu is not None:
+        cpu.setdefault(label, []).append(_children_cpu() - c0)
     if res.returncode != 0:
         sys.stderr.write(res.stderr)
         raise SystemExit(f"bench_run.py: {' '.join(cmd)} failed with exit code {res.returncode}")
@@ -179,6 +197,7 @@ def main(argv: list[str] | None = None) -> int:
 
     py, me = sys.executable, str(Path(__file__).resolve())
     rows: dict[str, list[float]] = {}
+    cpu: dict[str, list[float]] = {}
     print("load average (1, 5, 15 min) at start:", " ".join(f"{x:.2f}" for x in os.getloadavg()),
           f"on {os.cpu_count()} cores")
     for k in range(args.repeat):
@@ -187,31 +206,38 @@ def main(argv: list[str] | None = None) -> int:
             rows.setdefault(IMPORT, []).append(_timed([py, "-c", "import exotendon"])[0])
             rows.setdefault(IMPORT_GAIT, []).append(_timed([py, "-c", "import exotendon.gait"])[0])
             cli = [py, "-m", "exotendon", "run", "--out", f"{tmp}/cli", "--quiet", *args.extra]
-            rows.setdefault(CLI, []).append(_timed(cli)[0])
-            wall, out = _timed([py, me, "--child-stages", f"{tmp}/api", "--", *args.extra])
+            rows.setdefault(CLI, []).append(_timed(cli, cpu, CLI)[0])
+            wall, out = _timed([py, me, "--child-stages", f"{tmp}/api", "--", *args.extra], cpu, API)
             stages = json.loads(out.splitlines()[-1])
-            rows.setdefault("cold run through the API, whole process", []).append(wall)
-            rows.setdefault("  interpreter start-up (process - stages)", []).append(wall - sum(stages.values()))
+            rows.setdefault(API, []).append(wall)
+            rows.setdefault(REST, []).append(wall - sum(stages[s] for s in STAGES))
+            cpu.setdefault(REST, []).append(cpu[API][-1] - sum(stages[f"{s} cpu"] for s in STAGES))
             for stage in STAGES:
                 rows.setdefault(f"  stage {stage}", []).append(stages[stage])
+                cpu.setdefault(f"  stage {stage}", []).append(stages[f"{stage} cpu"])
             for mode in ("reference", "current"):
                 out = _timed([py, me, "--child-figures", f"{tmp}/api", mode])[1]
-                seconds = json.loads(out.splitlines()[-1])["figures"]
-                rows.setdefault(FIG_NOW if mode == "current" else FIG_REF, []).append(seconds)
+                label = FIG_NOW if mode == "current" else FIG_REF
+                seconds = json.loads(out.splitlines()[-1])
+                rows.setdefault(label, []).append(seconds["figures"])
+                cpu.setdefault(label, []).append(seconds["figures cpu"])
         print(f"repetition {k + 1}/{args.repeat} done; load average {os.getloadavg()[0]:.2f}", flush=True)
 
     print(f"\ncold exotendon run {' '.join(args.extra) or '(defaults)'}: {args.repeat} interleaved repetitions")
     width = max(map(len, rows))
+    print(f"{'':{width}s}  {'wall':^30s}  {'CPU (process + its children)':^30s}")
     for label, values in rows.items():
-        print(f"{label:{width}s}  {_stats(values)}")
+        print(f"{label:{width}s}  {_stats(values)}  " + (_stats(cpu[label]) if label in cpu else ""))
     med = {label: statistics.median(values) for label, values in rows.items()}
     pass_s, imp, imp_gait = med[PASS], med[IMPORT], med[IMPORT_GAIT]
     ref, now = med[FIG_REF], med[FIG_NOW]
+    ref_cpu, now_cpu = statistics.median(cpu[FIG_REF]), statistics.median(cpu[FIG_NOW])
     print("\nratios (medians, measured in this run):")
     print(f"  cold run / {TARGET_S:g} s target:                 {med[CLI] / TARGET_S:.2f}")
     print(f"  import exotendon, beyond python -c pass:      {imp - pass_s:+.3f} s ({imp / pass_s:.2f} x python -c pass)")
     print(f"  import exotendon.gait, beyond python -c pass: {imp_gait - pass_s:+.3f} s ({imp_gait / pass_s:.2f} x)")
-    print(f"  figures now / reference layout:               {now / ref:.2f} ({ref:.2f} s -> {now:.2f} s)")
+    print(f"  figures now / reference layout, wall:         {now / ref:.2f} ({ref:.2f} s -> {now:.2f} s)")
+    print(f"  figures now / reference layout, CPU:          {now_cpu / ref_cpu:.2f} ({ref_cpu:.2f} s -> {now_cpu:.2f} s)")
     print("load average (1, 5, 15 min) at end:", " ".join(f"{x:.2f}" for x in os.getloadavg()))
     return 0
 

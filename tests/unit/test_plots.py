@@ -364,3 +364,64 @@ def test_figures_take_the_muscles_from_the_dataset():
     no_coord = _with_fifth_muscle(synthetic_sweep(), knee=True).drop_vars("crosses_knee")
     knee = [ax for ax in plots.figure_mechanical_work(no_coord).axes if "Knee work" in ax.get_title(loc="left")][0]
     assert "Vastus lateralis, net" not in {ln.get_label() for ln in knee.get_lines()}
+
+
+# --------------------------------------------------------------------------- workers and layout
+
+
+def test_figures_drawn_by_workers_are_the_pixels_of_a_serial_drawing(synthetic_figures, tmp_path):
+    """synthetic_figures is drawn with the default workers (forked processes where there are
+    cores); figures 7 and 13 drawn here, serially, have the same pixels."""
+    from PIL import Image
+
+    sw = synthetic_sweep()
+    for spec in plots.FIGURES:
+        if spec.stem.startswith(("fig07", "fig13")):
+            spec.make(sw).savefig(tmp_path / f"{spec.stem}.png", dpi=110)
+            serial = np.asarray(Image.open(tmp_path / f"{spec.stem}.png"))
+            parallel = np.asarray(Image.open(synthetic_figures.paths[spec.stem]))
+            assert serial.shape == parallel.shape and np.array_equal(serial, parallel), spec.stem
+
+
+def test_draw_all_runs_every_job_once_and_a_failing_job_raises_here(tmp_path):
+    from exotendon.plots._workers import draw_all
+
+    def job(k):
+        def run():
+            with open(tmp_path / f"{k}.txt", "a") as fh:
+                fh.write("x")
+        return run
+
+    draw_all([job(k) for k in range(6)], workers=2)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [f"{k}.txt" for k in range(6)]
+    assert all((tmp_path / f"{k}.txt").read_text() == "x" for k in range(6))  # each job once
+
+    def failing():
+        raise ValueError("figure 3 cannot be drawn")
+
+    with pytest.raises(ValueError, match="figure 3 cannot be drawn"):  # in a worker or here: raised here
+        draw_all([job(10), failing, job(11), job(12)], workers=2)
+    assert {"10.txt", "11.txt", "12.txt"} <= {p.name for p in tmp_path.iterdir()}
+
+
+def test_fixed_margins_keep_every_label_inside_the_figure_and_panels_apart():
+    """The fixed layout (no constrained layout), on the figures of each kind of grid (2 × 2 panels,
+    2 × 4 with a colorbar, 2 × 3 with legends, one panel with a right-hand axis): no axis label,
+    tick label or title falls outside the figure, and no two panels' labels overlap."""
+    sw, ts = synthetic_sweep(), synthetic_timeseries()
+    for spec in plots.FIGURES:
+        if not spec.stem.startswith(("fig05", "fig11", "fig12", "fig13")):
+            continue
+        fig = spec.make(ts if spec.needs == "timeseries" else sw)
+        assert fig.get_layout_engine() is None
+        renderer = fig.canvas.get_renderer()
+        fig.draw(renderer)
+        boxes = [ax.get_tightbbox(renderer) for ax in fig.axes if ax.get_visible()]
+        for box in boxes:
+            assert box.x0 >= -1 and box.y0 >= -1 and box.x1 <= fig.bbox.width + 1 and box.y1 <= fig.bbox.height + 1, (
+                spec.stem, box)
+        for i, a in enumerate(boxes):
+            for b in boxes[i + 1:]:
+                overlap_w = min(a.x1, b.x1) - max(a.x0, b.x0)
+                overlap_h = min(a.y1, b.y1) - max(a.y0, b.y0)
+                assert min(overlap_w, overlap_h) <= 1.0, (spec.stem, a, b)

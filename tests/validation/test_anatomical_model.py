@@ -14,7 +14,6 @@ from __future__ import annotations
 import pytest
 
 from exotendon import calibration as C
-from exotendon.gait import load_gait
 from exotendon.moment_decomposition import decompose
 
 #: Largest fiber stretch while walking (issue 10; Arnold & Delp 2011 operating lengths).
@@ -22,8 +21,9 @@ MAX_STRETCH = C.MAX_WALKING_FIBER_STRETCH
 
 
 @pytest.fixture(scope="module")
-def default_decomposition():
-    return decompose(C.calibrate(load_gait(), seed=0), stiffness=0.0, redistribution="static_optimization")
+def default_decomposition(default_calibration):
+    # default_calibration (root conftest.py) is C.calibrate(load_gait()), seed 0
+    return decompose(default_calibration, stiffness=0.0, redistribution="static_optimization")
 
 
 def _show(label, d):
@@ -49,7 +49,8 @@ def test_no_fiber_stretched_beyond_1_2_l0_while_walking(default_decomposition):
     assert max(stretch.values()) <= MAX_STRETCH, stretch
 
 
-def test_paper_anatomy_decomposition_is_recorded():
-    d = decompose(C.calibrate(load_gait(), model=C.ModelSettings(anatomy="paper"), seed=0))
+def test_paper_anatomy_decomposition_is_recorded(paper_anatomy_calibration):
+    # paper_anatomy_calibration (root conftest.py): C.calibrate(load_gait(), model=C.ModelSettings(anatomy="paper")), seed 0
+    d = decompose(paper_anatomy_calibration)
     _show("paper anatomy (improved variant)", d)
     assert d["window_mean"]["passive_joint"] > 0.0  # Riener & Edrich 1999

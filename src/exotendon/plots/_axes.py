@@ -70,7 +70,7 @@ class Margins:
     right: float = 0.25
     bottom: float = 0.55
     top: float = 0.7
-    wspace: float = 0.9
+    wspace: float = 1.0
     hspace: float = 0.85
 
     def gridspec(self, nrows: int, ncols: int, width: float, height: float) -> dict[str, float]:
