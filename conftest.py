@@ -148,11 +148,38 @@ def default_sweep_static_optimization(default_calibration):
 #   the shared 2-core machine; only the order matters), the light ones filling the end of the
 #   run, instead of in order of their number of tests.
 
-#: Test modules (and doctest modules) by CPU seconds of a serial run (the order is what counts).
-HEAVY_MODULES: dict[str, float] = {}
+#: Test modules (and doctest modules) by CPU seconds of a serial run (the order is what counts;
+#: measured on main 3269cb8, before the faster calibration of issue 13). Unlisted modules weigh 0
+#: and keep xdist's order, after these.
+HEAVY_MODULES: dict[str, float] = {
+    "tests/validation/test_opensim_static_optimization.py": 33.0,  # per anatomy: calibration + OpenSim SO
+    "tests/validation/test_anatomy_opensim.py": 13.0,
+    "tests/integration/test_cli_end_to_end.py": 12.0,
+    "tests/integration/test_bad_inputs.py": 11.0,  # the session's default calibration
+    "tests/validation/test_calibration_validation.py": 11.0,
+    "tests/validation/test_calibration_emg_validation.py": 11.0,
+    "tests/unit/test_calibration.py": 10.0,
+    "src/exotendon/calibration/api.py": 10.0,  # doctests: calibrate, calibrate_seeds, compare_variants
+    "src/exotendon/design.py": 10.0,  # doctests: design_map, sensitivity
+    "tests/unit/test_plots.py": 9.0,
+    "tests/unit/test_design.py": 9.0,
+    "tests/validation/test_anatomical_model.py": 9.0,
+    "tests/unit/test_readme.py": 8.0,
+    "tests/validation/test_stiffness_sweep_validation.py": 7.0,
+    "tests/integration/test_opensim_cli.py": 6.7,
+    "tests/integration/test_cli.py": 6.0,
+    "tests/unit/test_calibration_no_emg.py": 5.0,
+    "tests/integration/test_output_safety.py": 4.9,
+    "tests/validation/test_redistribution_bounds.py": 4.5,
+    "src/exotendon/stiffness_sweep.py": 3.0,
+    "src/exotendon/opensim/crosscheck.py": 3.0,
+}
 
 #: Modules whose units of work are their module fixture's parameters.
-SPLIT_BY_PARAMETER = frozenset({"tests/validation/test_opensim_static_optimization.py"})
+SPLIT_BY_PARAMETER = frozenset({
+    "tests/validation/test_opensim_static_optimization.py",  # calibration (anatomy)
+    "tests/validation/test_anatomy_opensim.py",  # subject (the shared OpenSim model)
+})
 
 #: Modules that share an expensive session fixture run as one unit of work (one worker computes it).
 SAME_WORKER = {
