@@ -27,7 +27,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
 __all__ = [
-    "WINDOW_PERCENT", "MUSCLE_LABELS", "CMAP", "STIFFNESS_LABEL", "GC_LABEL", "PANEL", "Margins", "MARGINS",
+    "WINDOW_PERCENT", "MUSCLE_LABELS", "CMAP", "STIFFNESS_LABEL", "GC_LABEL", "PANEL", "TITLE_Y", "Margins", "MARGINS",
     "new_figure", "units_of", "cycle_percent", "closed_cycle", "shade_window", "label_flexion_extension", "stiffness_norm",
     "stiffness_lines", "add_colorbar", "panel_title", "per_muscle_cycle_figure", "muscle_panels", "activation_sources",
     "is_published_pattern", "muscles_of", "biarticular_of", "muscle_label", "count_word",
@@ -168,8 +168,14 @@ def add_colorbar(fig: "Figure", axes: Any, norm: Any) -> Any:
     return fig.colorbar(sm, ax=list(np.ravel(axes)), label=STIFFNESS_LABEL, shrink=0.9)
 
 
+#: Height of the panel titles in axes coordinates: just above the frame. Given explicitly, so
+#: that matplotlib does not measure the x axis of every panel at each drawing to find out
+#: whether tick labels on top push the title up (no panel has any; 20 % of the drawing time).
+TITLE_Y = 1.0
+
+
 def panel_title(ax: "Axes", letter: str, text: str) -> None:
-    ax.set_title(f"({letter}) {text}", loc="left", fontsize=10)
+    ax.set_title(f"({letter}) {text}", loc="left", fontsize=10, y=TITLE_Y)
 
 
 def per_muscle_cycle_figure(

@@ -20,6 +20,7 @@ from ._axes import (
     MARGINS,
     PANEL,
     STIFFNESS_LABEL,
+    TITLE_Y,
     activation_sources,
     add_colorbar,
     biarticular_of,
@@ -394,5 +395,5 @@ def figure_metabolic_energy(sweep: "xr.Dataset") -> "Figure":
         sec = ax.secondary_yaxis("right", functions=(lambda e: 100.0 * (e / e0 - 1.0), lambda p: e0 * (1.0 + p / 100.0)))
         sec.set_ylabel("Change of total vs J = 0 (%)")
     ax.legend(fontsize=8)
-    ax.set_title("Metabolic energy vs EET stiffness")
+    ax.set_title("Metabolic energy vs EET stiffness", y=TITLE_Y)
     return fig
