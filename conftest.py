@@ -165,6 +165,7 @@ HEAVY_MODULES: dict[str, float] = {
     "tests/unit/test_design.py": 9.0,
     "tests/validation/test_anatomical_model.py": 9.0,
     "tests/unit/test_readme.py": 8.0,
+    "tests/integration/test_report_browser.py": 8.0,  # default calibration + sweep, Chromium
     "tests/validation/test_stiffness_sweep_validation.py": 7.0,
     "tests/integration/test_opensim_cli.py": 6.7,
     "tests/integration/test_cli.py": 6.0,

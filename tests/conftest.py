@@ -31,10 +31,10 @@ def _tiny_png() -> bytes:
 TINY_PNG = _tiny_png()
 
 
-@pytest.fixture
-def figures_not_drawn(monkeypatch: pytest.MonkeyPatch) -> list[Path]:
-    """Make ``matplotlib.figure.Figure.savefig`` write :data:`TINY_PNG` (no drawing); returns the
-    list of paths written."""
+def stub_savefig(monkeypatch: pytest.MonkeyPatch) -> list[Path]:
+    """Make ``matplotlib.figure.Figure.savefig`` write :data:`TINY_PNG` (no drawing) until
+    ``monkeypatch`` is undone; returns the list of paths written (by this process: figures
+    written by forked figure workers are not listed)."""
     from matplotlib.figure import Figure
 
     written: list[Path] = []
@@ -45,6 +45,12 @@ def figures_not_drawn(monkeypatch: pytest.MonkeyPatch) -> list[Path]:
 
     monkeypatch.setattr(Figure, "savefig", savefig)
     return written
+
+
+@pytest.fixture
+def figures_not_drawn(monkeypatch: pytest.MonkeyPatch) -> list[Path]:
+    """``Figure.savefig`` writes :data:`TINY_PNG` (:func:`stub_savefig`) during the test."""
+    return stub_savefig(monkeypatch)
 
 
 @pytest.fixture(scope="session")

@@ -69,8 +69,12 @@ def study_folder(tmp_path_factory, default_calibration, default_sweep):
     from exotendon.config import StudySettings
     from exotendon.study import Study
 
+    from tests.conftest import stub_savefig
+
     folder = tmp_path_factory.mktemp("browser") / "run"
-    Study.from_results(default_calibration, default_sweep, StudySettings()).save(folder)
+    with pytest.MonkeyPatch.context() as mp:  # the page does not show figures/*.png: not drawn
+        stub_savefig(mp)
+        Study.from_results(default_calibration, default_sweep, StudySettings()).save(folder)
     return folder
 
 
