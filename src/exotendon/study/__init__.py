@@ -98,8 +98,10 @@ class Study:
         """The study of a calibration and its sweep (builds the summary and parameter table).
         ``gait`` defaults to ``calibration.gait``."""
         from .. import __version__
+        from ..energy_comparison import study_comparison
         from ..report import build_summary
 
+        sweep = study_comparison(sweep, calibration, settings)  # issue 14: every metabolic model
         gait = getattr(calibration, "gait", None) if gait is None else gait
         timeseries = getattr(calibration, "timeseries", None)
         summary = build_summary(
