@@ -1,6 +1,8 @@
 """pytest set-up of ``tests/`` (the root conftest.py holds the shared-data rule and the session's
 default calibration and sweeps).
 
+- figures are drawn by the test's own process under pytest-xdist (the cores are taken by the
+  test workers), except where a test asks for ``workers=``.
 - ``synthetic_figures`` (session): the ten PNGs of ``plots.save_figures`` for the synthetic sweep
   and time series of test_plots.py (stiffness 0, 100, 200, 300 N·m/rad), drawn once; a test that
   needs real, drawn figures of those Datasets takes them instead of drawing them again.
@@ -11,6 +13,7 @@ default calibration and sweeps).
 
 from __future__ import annotations
 
+import os
 import struct
 import zlib
 from pathlib import Path
@@ -53,10 +56,27 @@ def figures_not_drawn(monkeypatch: pytest.MonkeyPatch) -> list[Path]:
     return stub_savefig(monkeypatch)
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _figures_drawn_here_under_xdist():
+    """Under pytest-xdist the cores are busy with test workers: figures are drawn by the test's
+    own process (forked figure workers would only add their fork's cost). The forked drawing
+    itself is tested with an explicit ``workers=2`` (test_plots.py, :func:`synthetic_figures`)."""
+    if not os.environ.get("PYTEST_XDIST_WORKER"):
+        yield
+        return
+    from exotendon.plots import _workers
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(_workers, "default_workers", lambda n_jobs: 1)
+        yield
+
+
 @pytest.fixture(scope="session")
 def synthetic_figures(tmp_path_factory: pytest.TempPathFactory):
-    """``plots.save_figures(synthetic_sweep(), synthetic_timeseries(), <tmp>/figures)``, drawn once."""
+    """``plots.save_figures(synthetic_sweep(), synthetic_timeseries(), <tmp>/figures, workers=2)``,
+    drawn once (by two processes where the platform forks)."""
     from exotendon import plots
     from tests.unit.test_plots import synthetic_sweep, synthetic_timeseries
 
-    return plots.save_figures(synthetic_sweep(), synthetic_timeseries(), tmp_path_factory.mktemp("synthetic") / "figures")
+    return plots.save_figures(synthetic_sweep(), synthetic_timeseries(), tmp_path_factory.mktemp("synthetic") / "figures",
+                              workers=2)

@@ -370,8 +370,8 @@ def test_figures_take_the_muscles_from_the_dataset():
 
 
 def test_figures_drawn_by_workers_are_the_pixels_of_a_serial_drawing(synthetic_figures, tmp_path):
-    """synthetic_figures is drawn with the default workers (forked processes where there are
-    cores); figures 7 and 13 drawn here, serially, have the same pixels."""
+    """synthetic_figures is drawn with workers=2 (two processes, where the platform forks);
+    figures 7 and 13 drawn here, serially, have the same pixels."""
     from PIL import Image
 
     sw = synthetic_sweep()
