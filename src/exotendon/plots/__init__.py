@@ -152,9 +152,9 @@ def save_figures(
     dpi : int
         Resolution of the PNGs.
     workers : int, optional
-        Processes drawing the figures at the same time, this one included (default: the usable
-        cores, at most one per two figures; 1 draws them here, one after the other). The files
-        are the same for any number (:mod:`~exotendon.plots._workers`).
+        Processes drawing the figures at the same time, this one included (default: this one
+        plus one per idle core, at most one per two figures; 1 draws them here, one after the
+        other). The files are the same for any number (:mod:`~exotendon.plots._workers`).
 
     Returns
     -------

@@ -28,9 +28,10 @@ __all__ = ["default_workers", "draw_all"]
 
 
 def default_workers(n_jobs: int) -> int:
-    """Processes worth using for ``n_jobs`` figures: the usable cores, at most one per two
-    figures (a fork costs about as much as drawing a small figure); 1 where forking is not
-    available.
+    """Processes worth using for ``n_jobs`` figures: this one plus one per idle core (usable
+    cores minus the 1-minute load average, which counts this process), at most one per two
+    figures; 1 where forking is not available. On busy cores a forked worker only adds its
+    fork's cost (about 15 % more CPU time in all), so the figures are then drawn here.
 
     Examples
     --------
@@ -40,7 +41,8 @@ def default_workers(n_jobs: int) -> int:
     if not _can_fork():
         return 1
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    return max(1, min(cores, n_jobs // 2))
+    idle = cores - os.getloadavg()[0]
+    return max(1, min(cores, n_jobs // 2, 1 + int(idle + 0.5)))
 
 
 def _can_fork() -> bool:
