@@ -181,5 +181,10 @@ def save_figures(
     return FigureFiles(paths=MappingProxyType(paths), captions=MappingProxyType(captions))
 
 
+#: zlib level of the PNGs: 1 encodes the figures in 2/3 of the time of Pillow's default 6 for
+#: 7 % larger files (the same pixels).
+PNG_COMPRESS_LEVEL = 1
+
+
 def _draw(make: Callable[["xr.Dataset"], "Figure"], data: "xr.Dataset", path: Path, dpi: int) -> None:
-    make(data).savefig(path, dpi=dpi)
+    make(data).savefig(path, dpi=dpi, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
