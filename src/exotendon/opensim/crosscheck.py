@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import re
 import time as time_module
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -48,6 +49,9 @@ __all__ = [
     "StaticOptimizationOptions",
     "StaticOptimizationRun",
 ]
+
+#: OpenSim 4.6 StaticOptimization.record's warning where IPOPT found no solution at a time step.
+_FAILED_AT = re.compile(r"could not find a solution at time = ([-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?)")
 
 
 
@@ -331,8 +335,24 @@ def opensim_static_optimization(spec: OsimModelSpec, directory: str | os.PathLik
     tool.getAnalysisSet().cloneAndAppend(so)
     tool.printToXML(str(setup_path))
     # The tool built from its own XML loads the model file itself (the reliable way, 4.6).
-    if not osim.AnalyzeTool(str(setup_path)).run():
-        raise ExotendonError(f"OpenSim AnalyzeTool {setup_path} failed")
+    # OpenSim's own word on each time step: it logs "The optimizer could not find a solution
+    # at time = t" where IPOPT failed; that record is kept per sample (``optimizer_failed``).
+    # (the warnings are needed for that record: a quieter log level is raised to "warn" for the run)
+    sink = osim.StringLogSink()
+    osim.Logger.addSink(sink)
+    level = osim.Logger.getLevelString()
+    if level.lower() in ("error", "critical", "off"):
+        osim.Logger.setLevelString("warn")
+    try:
+        if not osim.AnalyzeTool(str(setup_path)).run():
+            raise ExotendonError(f"OpenSim AnalyzeTool {setup_path} failed")
+    finally:
+        osim.Logger.setLevelString(level)
+        osim.Logger.removeSink(sink)
+    failed_times = [float(x) for x in _FAILED_AT.findall(sink.getString())]
+    optimizer_failed = np.zeros(n, dtype=bool)
+    for time_s in failed_times:  # a handful of log lines, not a loop over samples
+        optimizer_failed[int(np.argmin(np.abs(t - time_s)))] = True
     act_path = results / f"{name}_StaticOptimization_activation.sto"
     force_path = results / f"{name}_StaticOptimization_force.sto"
     reserves = [f"reserve_{HIP_COORDINATE}", f"reserve_{KNEE_COORDINATE}"]
@@ -364,6 +384,8 @@ def opensim_static_optimization(spec: OsimModelSpec, directory: str | os.PathLik
         "knee_reserve": ("cycle", force[m + 2], {"units": "N·m", "long_name": "knee reserve"}),
         "hip_demand": ("cycle", demand, {"units": "N·m",
                                          "long_name": "M_hu - M_p - sum U P (prescribed)"}),
+        "optimizer_failed": ("cycle", optimizer_failed, {
+            "units": "1", "long_name": "OpenSim logged that its optimizer found no solution here"}),
     }
     return xr.Dataset(
         data, coords={"muscle": names, "time": ("cycle", t)},
