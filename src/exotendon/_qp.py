@@ -320,40 +320,23 @@ def static_optimization(
         return np.broadcast_to(x, lead).reshape(n_samples)
 
     A_f, P_f, arm_f, lo_f, hi_f = (flat_m(x) for x in (A, P, arm, lo, hi))
-    c = arm_f * A_f
-    b = flat(tgt) - np.sum(arm_f * P_f, axis=-1)
     if knee is None:
-        n_eq = 1
-        activation, lam, b_proj = _solve_one_equality(c, b, lo_f, hi_f)
-        multiplier = lam[:, None]
-        projected_ok = np.abs(b - b_proj) <= tolerance
+        n_eq, k_arm_f, k_tgt_f = 1, np.zeros((n_samples, n_muscles)), np.zeros(n_samples)
     else:
-        n_eq = 2
-        k_arm_f = flat_m(k_arm)
-        d = k_arm_f * A_f
-        bk = flat(k_tgt) - np.sum(k_arm_f * P_f, axis=-1)
-        activation, multiplier, b_proj, bk_proj = _solve_two_equalities(c, d, b, bk, lo_f, hi_f,
-                                                                        boundary_beyond=tolerance)
-        projected_ok = (np.abs(b - b_proj) <= tolerance) & (np.abs(bk - bk_proj) <= tolerance)
-
-    force = A_f * activation + P_f
-    hip_moment = np.sum(arm_f * force, axis=-1)
-    hip_residual = flat(tgt) - hip_moment
-    feasible = projected_ok & (np.abs(hip_residual) <= tolerance)
-    knee_moment = knee_residual = None
-    if knee is not None:
-        knee_moment = np.sum(k_arm_f * force, axis=-1)
-        knee_res = flat(k_tgt) - knee_moment
-        feasible &= np.abs(knee_res) <= tolerance
-        knee_residual = np.where(feasible, 0.0, knee_res).reshape(lead)
-        knee_moment = knee_moment.reshape(lead)
-    multiplier = np.where(feasible[:, None], multiplier, np.nan)
+        n_eq, k_arm_f, k_tgt_f = 2, flat_m(k_arm), flat(k_tgt)
+    # each sample solved once, compiled (exotendon._qp_jit.qp_row)
+    activation, multiplier, feasible, shortfall, hip_moment, knee_moment, knee_residual = _jit.qp_rows(
+        *_rows(A_f, P_f, arm_f, flat(tgt), lo_f, hi_f, k_arm_f, k_tgt_f), knee is not None, float(tolerance))
+    if knee is None:
+        knee_moment = knee_residual = None
+    else:
+        knee_moment, knee_residual = knee_moment.reshape(lead), knee_residual.reshape(lead)
     return StaticOptimizationResult(
         activation=activation.reshape(shape_m),
         feasible=feasible.reshape(lead),
-        shortfall=np.where(feasible, 0.0, hip_residual).reshape(lead),
+        shortfall=shortfall.reshape(lead),
         hip_moment=hip_moment.reshape(lead),
-        multiplier=multiplier.reshape(lead + (n_eq,)),
+        multiplier=multiplier[:, :n_eq].reshape(lead + (n_eq,)),
         knee_residual=knee_residual,
         knee_moment=knee_moment,
     )

@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["solve_one_rows", "project_two_rows", "boundary_two_rows", "newton_two_rows",
-           "enumerate_two_rows", "solve_two_rows"]
+           "enumerate_two_rows", "solve_two_rows", "qp_row", "qp_rows"]
 
 #: Iterations of the dual active-set Newton of the hip + knee QP before the exact enumeration
 #: takes over the unconverged samples.
@@ -496,14 +496,84 @@ def solve_two_rows(c, d, b1, b2, lo, hi, newton, boundary_beyond):
     w = np.empty((16, 2 * m))
     iw = np.empty((4, m), dtype=np.int64)
     for r in range(s):
-        x, y = _project(c[r], d[r], b1[r], b2[r], lo[r], hi[r], w, iw)
-        b1p[r], b2p[r] = x, y
-        done = False
-        if newton:
-            if boundary_beyond >= 0.0 and (abs(b1[r] - x) > boundary_beyond or abs(b2[r] - y) > boundary_beyond):
-                done = _boundary(c[r], d[r], x, y, lo[r], hi[r], a[r], w, iw)
-            else:
-                done = _newton(c[r], d[r], x, y, lo[r], hi[r], a[r], lam[r])
-        if not done:
-            _enumerate(c[r], d[r], x, y, lo[r], hi[r], a[r], lam[r], w, iw)
+        b1p[r], b2p[r] = _two(c[r], d[r], b1[r], b2[r], lo[r], hi[r], newton, boundary_beyond, a[r], lam[r], w, iw)
     return a, lam, b1p, b2p
+
+
+@njit(cache=True)
+def _two(c, d, b1, b2, lo, hi, newton, boundary_beyond, a, lam, w, iw):
+    """One row of the hip + knee QP; writes ``a`` and ``lam`` (NaN unless certified), returns
+    the projected targets (b1', b2')."""
+    x, y = _project(c, d, b1, b2, lo, hi, w, iw)
+    lam[0] = lam[1] = np.nan
+    done = False
+    if newton:
+        if boundary_beyond >= 0.0 and (abs(b1 - x) > boundary_beyond or abs(b2 - y) > boundary_beyond):
+            done = _boundary(c, d, x, y, lo, hi, a, w, iw)
+        else:
+            done = _newton(c, d, x, y, lo, hi, a, lam)
+    if not done:
+        _enumerate(c, d, x, y, lo, hi, a, lam, w, iw)
+    return x, y
+
+
+@njit(cache=True)
+def qp_row(active, passive, arm, target, lo, hi, knee_arm, knee_target, knee, tolerance, a, lam, w, iw):
+    """One sample of ``_qp.static_optimization``: min Σ a² s.t. the hip (and, with ``knee``, the
+    knee) balance Σ arm (A a + P) = target, lo ≤ a ≤ hi; writes ``a`` and ``lam`` (2,) (NaN
+    where not feasible, λ₂ NaN without the knee). Returns (feasible, hip shortfall, hip moment,
+    knee moment, knee residual) with the definitions of ``static_optimization``: feasible = the
+    targets reachable and met to ``tolerance``; shortfall / knee residual = target − achieved
+    where infeasible, else 0. ``w`` (16, 2M) float and ``iw`` (4, M) int64 are scratch.
+    """
+    m = active.size
+    c = w[15, :m]
+    d = w[15, m:]
+    sp = 0.0
+    for i in range(m):
+        c[i] = arm[i] * active[i]
+        sp += arm[i] * passive[i]
+    b = target - sp
+    if knee:
+        skp = 0.0
+        for i in range(m):
+            d[i] = knee_arm[i] * active[i]
+            skp += knee_arm[i] * passive[i]
+        bk = knee_target - skp
+        bp, bkp = _two(c, d, b, bk, lo, hi, True, tolerance, a, lam, w, iw)
+        ok = abs(b - bp) <= tolerance and abs(bk - bkp) <= tolerance
+    else:
+        lam[0], bp = _one(c, b, lo, hi, a, w[9])
+        lam[1] = np.nan
+        ok = abs(b - bp) <= tolerance
+    hip = 0.0
+    knee_m = 0.0
+    for i in range(m):
+        f = active[i] * a[i] + passive[i]
+        hip += arm[i] * f
+        knee_m += knee_arm[i] * f
+    hip_res = target - hip
+    feasible = ok and abs(hip_res) <= tolerance
+    knee_res = knee_target - knee_m
+    if knee:
+        feasible = feasible and abs(knee_res) <= tolerance
+    if not feasible:
+        lam[0] = lam[1] = np.nan
+    return feasible, (0.0 if feasible else hip_res), hip, knee_m, (0.0 if feasible else knee_res)
+
+
+@njit(cache=True)
+def qp_rows(active, passive, arm, target, lo, hi, knee_arm, knee_target, knee, tolerance):
+    """:func:`qp_row` of every row: (a, λ, feasible, shortfall, hip moment, knee moment, knee residual)."""
+    s, m = active.shape
+    a = np.empty((s, m))
+    lam = np.empty((s, 2))
+    feasible = np.empty(s, dtype=np.bool_)
+    out = np.empty((4, s))
+    w = np.empty((16, 2 * m))
+    iw = np.empty((4, m), dtype=np.int64)
+    for r in range(s):
+        feasible[r], out[0, r], out[1, r], out[2, r], out[3, r] = qp_row(
+            active[r], passive[r], arm[r], target[r], lo[r], hi[r], knee_arm[r], knee_target[r], knee, tolerance,
+            a[r], lam[r], w, iw)
+    return a, lam, feasible, out[0], out[1], out[2], out[3]

@@ -16,12 +16,13 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from . import _sweep_jit as _jit
 from . import geometry as _geometry
 from . import muscle as _muscle
 from .curves import get_curve_set
 from .errors import ParameterError
 from .numerics import periodic_derivative
-from .redistribution import KneeBalance, bounded_seed, static_optimization
+from .redistribution import bounded_seed
 
 __all__ = [
     "ACTIVATION_TOLERANCE",
@@ -490,13 +491,23 @@ def static_optimization_kernel(
 
     lower = np.zeros((n_rows, n_m))
     upper = np.ones((n_rows, n_m))
+    if knee_rows is None:  # the compiled steps take one signature: zero knee arms, not None
+        knee_rows, knee_target = np.zeros_like(arm_rows), np.zeros(n)
+    knee_target = np.ascontiguousarray(knee_target, dtype=float)
+    force = np.empty((n_rows, n_m))
+    activation = np.empty((n_rows, n_m))
+    feasible = np.empty(n_rows, dtype=bool)
+    shortfall = np.empty(n_rows)
+    pinned = np.zeros(n_rows, dtype=bool)
+    pin_a = np.full((n_rows, n_m), np.nan)  # linearization of a pinned muscle (else NaN)
+    pin_p = np.full((n_rows, n_m), np.nan)
+    target = np.ascontiguousarray(target)
 
-    def solve(rows: np.ndarray, active: np.ndarray, passive: np.ndarray):
-        s = sample[rows]
-        knee = None if knee_rows is None else KneeBalance(knee_rows[s], knee_target[s])
-        res = static_optimization(active, passive, arm_rows[s], target[rows], knee=knee,
-                                  lower=lower[rows], upper=upper[rows], tolerance=BALANCE_TOLERANCE)
-        return res, active * res.activation + passive
+    def solve(rows: np.ndarray, keep: np.ndarray, active: np.ndarray, passive: np.ndarray, relaxation: float):
+        # compiled: relax the linearization, solve each row's QP, write its forces (issue 13)
+        _jit.relax_and_solve(rows, keep, active, passive, relaxation, coef_a, coef_p, pinned, pin_a, pin_p,
+                             sample, arm_rows, target, lower, upper, knee_rows, knee_target, knee_balance,
+                             BALANCE_TOLERANCE, force, activation, feasible, shortfall)
 
     rigid = _muscle.rigid_force_coefficients(
         model.lmt, model.vmt, model.arrays, curves=model.curves, pennation=model.pennation
@@ -504,11 +515,8 @@ def static_optimization_kernel(
     coef_a = np.ascontiguousarray(np.asarray(rigid.active).T)[sample]  # (S, M)
     coef_p = np.ascontiguousarray(np.asarray(rigid.passive).T)[sample]
     rows = np.arange(n_rows)
-    res, force = solve(rows, coef_a, coef_p)
+    solve(rows, np.ones(n_rows, dtype=bool), coef_a, coef_p, 0.0)
     report("redistribution", 1.0)
-    activation = np.array(res.activation)
-    feasible = np.array(res.feasible)
-    shortfall = np.array(res.shortfall)
     residual = np.zeros(n_rows)
     iterations = 0
     if model.tendon == "compliant":
@@ -516,24 +524,17 @@ def static_optimization_kernel(
             model.lmt, model.vmt, model.arrays, curves=model.curves, pennation=model.pennation
         )
         best = np.full(n_rows, np.inf)  # smallest residual of each row so far
-        last_gain = np.zeros(n_rows, dtype=int)  # iteration of its last improvement
-        pinned = np.zeros(n_rows, dtype=bool)
-        pin_a = np.full((n_rows, n_m), np.nan)  # linearization of a pinned muscle (else NaN)
-        pin_p = np.full((n_rows, n_m), np.nan)
+        last_gain = np.zeros(n_rows, dtype=np.int64)  # iteration of its last improvement
         with np.errstate(all="ignore"):
             for iterations in range(1, max_iterations + 1):
                 active, passive = q.coefficients(force[rows], sample[rows])
-                r = np.max(np.abs(force[rows] - (active * activation[rows] + passive)), axis=-1)
-                residual[rows] = r
                 # no progress for STALL_WINDOW iterations (e.g. a fiber at luo2022's passive
                 # step, l̃ = 1, where no exact fixed point exists): stop that row
-                gained = r < best[rows] * (1.0 - STALL_FRACTION)
-                best[rows] = np.where(gained, r, best[rows])
-                last_gain[rows] = np.where(gained, iterations, last_gain[rows])
-                stalled = iterations - last_gain[rows] >= STALL_WINDOW
+                r, stalled, pin_now = _jit.consistency_check(
+                    rows, force, activation, active, passive, residual, best, last_gain, pinned, iterations,
+                    float(tolerance), STALL_FRACTION, STALL_WINDOW)
                 # a row stalled on luo2022's passive step: pin the offending fiber just below
                 # l̃ = 1 (the consistent state inside the jump) and iterate the others on
-                pin_now = stalled & (r > tolerance) & ~pinned[rows]
                 if pin_now.any():
                     ok_rows = pin_step(q, rows[pin_now], force, activation, active[pin_now], passive[pin_now],
                                        sample, (lower, upper, pin_a, pin_p))
@@ -546,20 +547,11 @@ def static_optimization_kernel(
                     break
                 # the inverse dynamics at the final forces is the last share of the stage
                 report("fiber state", 0.9 * iterations / max_iterations)
-                rows = rows[keep]
                 # under-relaxed update of the linearization (the plain update oscillates
-                # between the extensors with a factor ≈ −0.9 on the default calibration)
-                coef_a[rows] += RELAXATION * (active[keep] - coef_a[rows])
-                coef_p[rows] += RELAXATION * (passive[keep] - coef_p[rows])
-                held = rows[pinned[rows]]  # the pinned muscles keep their linearization
-                if held.size:
-                    coef_a[held] = np.where(np.isfinite(pin_a[held]), pin_a[held], coef_a[held])
-                    coef_p[held] = np.where(np.isfinite(pin_p[held]), pin_p[held], coef_p[held])
-                res, f_rows = solve(rows, coef_a[rows], coef_p[rows])
-                force[rows] = f_rows
-                activation[rows] = res.activation
-                feasible[rows] = res.feasible
-                shortfall[rows] = res.shortfall
+                # between the extensors with a factor ≈ −0.9 on the default calibration); the
+                # pinned muscles keep theirs
+                solve(rows, keep, active, passive, RELAXATION)
+                rows = rows[keep]
     force, activation, feasible, shortfall, residual = (
         x[source] for x in (force, activation, feasible, shortfall, residual)
     )
