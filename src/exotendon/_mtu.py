@@ -376,6 +376,17 @@ def assemble(c: CurveSet, q: Params, fields: Mapping[str, Any]) -> MuscleState:
         "stride_time", "names", "mtu_length", "mtu_velocity", "tendon_length", "tendon_force", "tendon_velocity", "fiber_length", "cos_alpha", "fiber_velocity", "activation", "flags", "consistency_residual", "iterations", "converged", "settings", "metabolic_model", "muscles"))
     shape = np.broadcast_shapes(mtu_length.shape, fiber_length.shape, activation.shape)
     b = lambda a: np.array(np.broadcast_to(a, shape), dtype=float)  # noqa: E731
+    kept: set[int] = set()
+
+    def fresh(a: Any) -> np.ndarray:
+        """An array computed here: kept as is when it is a new full-shape float array not
+        already kept (no copy; issue 13), else copied as :func:`b` does."""
+        if (isinstance(a, np.ndarray) and a.shape == shape and a.dtype == np.float64 and a.base is None
+                and a.flags.writeable and id(a) not in kept):
+            kept.add(id(a))
+            return a
+        return b(a)
+
     lt = fiber_length / q.l0
     vt = -fiber_velocity / q.vmax
     f_l = c.active_force_length(lt)
@@ -399,23 +410,23 @@ def assemble(c: CurveSet, q: Params, fields: Mapping[str, Any]) -> MuscleState:
         mtu_velocity=b(mtu_velocity),
         tendon_force=b(tendon_force),
         tendon_length=b(tendon_length),
-        tendon_strain=b((tendon_length - q.ls) / q.ls),
+        tendon_strain=fresh((tendon_length - q.ls) / q.ls),
         tendon_velocity=b(tendon_velocity),
         fiber_length=b(fiber_length),
-        normalized_fiber_length=b(lt),
+        normalized_fiber_length=fresh(lt),
         fiber_velocity=b(fiber_velocity),
-        normalized_fiber_velocity=b(vt),
-        pennation_angle=b(np.arccos(np.clip(cos_alpha, -1.0, 1.0))),
-        active_force_length=b(f_l),
-        force_velocity=b(f_v),
-        passive_force=b(q.fmax * f_pe),
-        fiber_force=b(fiber_force),
-        active_fiber_force=b(q.fmax * activation * f_l * f_v),
+        normalized_fiber_velocity=fresh(vt),
+        pennation_angle=fresh(np.arccos(np.clip(cos_alpha, -1.0, 1.0))),
+        active_force_length=fresh(f_l),
+        force_velocity=fresh(f_v),
+        passive_force=fresh(q.fmax * f_pe),
+        fiber_force=fresh(fiber_force),
+        active_fiber_force=fresh(q.fmax * activation * f_l * f_v),
         activation=b(activation),
-        fiber_power=b(-fiber_force * fiber_velocity),
-        tendon_power=b(-tendon_force * tendon_velocity),
-        mtu_power=b(-tendon_force * mtu_velocity),
-        metabolic_power=b(metabolic),
+        fiber_power=fresh(-fiber_force * fiber_velocity),
+        tendon_power=fresh(-tendon_force * tendon_velocity),
+        mtu_power=fresh(-tendon_force * mtu_velocity),
+        metabolic_power=fresh(metabolic),
         consistency_residual=np.array(np.broadcast_to(consistency_residual, shape[:-1])),
         iterations=int(iterations),
         converged=bool(converged),

@@ -33,12 +33,12 @@ NEWTON_REGULARIZATION = 0.1
 NEWTON_ACCEPT = 1e-2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _clip(x, lo, hi):
     return min(max(x, lo), hi)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _one(c, b, lo, hi, a, breaks):
     """One row of the hip-only QP (``_qp._solve_one_equality``); writes ``a``, returns (λ, b').
     ``breaks`` is scratch of 2M."""
@@ -96,7 +96,7 @@ def _one(c, b, lo, hi, a, breaks):
     return lam, b_proj
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def solve_one_rows(c, b, lo, hi):
     """(a, λ, b') of every row: min ½|a|² s.t. c·a = b' (b projected on the reachable range)."""
     s, m = c.shape
@@ -109,7 +109,7 @@ def solve_one_rows(c, b, lo, hi):
     return a, lam, b_proj
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _tolerances(c, d, b1, b2, lo, hi):
     """(equality [N·m], box [1]) acceptance tolerances of one row (``_qp._two_tolerances``)."""
     eq_scale = 0.0
@@ -122,7 +122,7 @@ def _tolerances(c, d, b1, b2, lo, hi):
     return 1e-10 * max(eq_scale, 1e-300), 1e-10 * (1.0 + big)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _angle_order(gx, gy, angle, order):
     """Fill ``order`` with the indices sorting the generators by angle (stable insertion sort,
     as NumPy's argsort for M ≤ 16); ``angle`` is scratch."""
@@ -137,7 +137,7 @@ def _angle_order(gx, gy, angle, order):
             j -= 1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _walk(c, d, lo, hi, w, iw):
     """The zonotope's polygon walk: fills flip (iw[2]), order (iw[0]) and the sorted steps
     sx, sy (w[3], w[4]); returns the first vertex (bx, by). ``w`` (16, 2M) and ``iw`` (4, M)
@@ -173,7 +173,7 @@ def _walk(c, d, lo, hi, w, iw):
     return base_x + fx, base_y + fy
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _project(c, d, b1, b2, lo, hi, w, iw):
     """Hip-priority projection of one row's (b1, b2) on its zonotope (``_qp._project_two``)."""
     m = c.size
@@ -208,7 +208,7 @@ def _project(c, d, b1, b2, lo, hi, w, iw):
     return x_proj, _clip(b2, y_low, y_high)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def project_two_rows(c, d, b1, b2, lo, hi):
     """(b1', b2') of every row (hip-priority projection)."""
     s, m = c.shape
@@ -221,7 +221,7 @@ def project_two_rows(c, d, b1, b2, lo, hi):
     return x, y
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _pinv2(g11, g12, g22):
     det = g11 * g22 - g12 * g12
     trace = g11 + g22
@@ -234,7 +234,7 @@ def _pinv2(g11, g12, g22):
     return 0.0, 0.0, 0.0, False
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _boundary(c, d, b1, b2, lo, hi, a, w, iw):
     """One row ON the zonotope's boundary (``_qp._boundary_two``); writes ``a``, returns ok."""
     m = c.size
@@ -305,7 +305,7 @@ def _boundary(c, d, b1, b2, lo, hi, a, w, iw):
     return max(abs(s1 - b1), abs(s2 - b2)) <= eq_tol and box <= box_tol
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def boundary_two_rows(c, d, b1, b2, lo, hi):
     """(a, ok) of every row whose target lies on its zonotope's boundary."""
     s, m = c.shape
@@ -318,7 +318,7 @@ def boundary_two_rows(c, d, b1, b2, lo, hi):
     return a, ok
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _newton(c, d, b1, b2, lo, hi, a, lam):
     """One row of the dual active-set Newton (``_qp._newton_two``); writes ``a``, ``lam``."""
     m = c.size
@@ -371,7 +371,7 @@ def _newton(c, d, b1, b2, lo, hi, a, lam):
     return converged
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def newton_two_rows(c, d, b1, b2, lo, hi):
     """(a, λ, converged) of every row (targets already projected)."""
     s, m = c.shape
@@ -383,7 +383,7 @@ def newton_two_rows(c, d, b1, b2, lo, hi):
     return a, lam, conv
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _enumerate(c, d, b1, b2, lo, hi, a, lam, w, iw):
     """One row by enumeration of the 3^M active sets (``_qp._enumerate_two``); writes a, λ."""
     m = c.size
@@ -467,7 +467,7 @@ def _enumerate(c, d, b1, b2, lo, hi, a, lam, w, iw):
     return best_any
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def enumerate_two_rows(c, d, b1, b2, lo, hi):
     """(a, λ) of every row by enumeration (targets already projected)."""
     s, m = c.shape
@@ -480,7 +480,7 @@ def enumerate_two_rows(c, d, b1, b2, lo, hi):
     return a, lam
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def solve_two_rows(c, d, b1, b2, lo, hi, newton, boundary_beyond):
     """(a, λ, b1', b2') of every row of the hip + knee QP (``_qp._solve_two_equalities``).
 
@@ -500,7 +500,7 @@ def solve_two_rows(c, d, b1, b2, lo, hi, newton, boundary_beyond):
     return a, lam, b1p, b2p
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _two(c, d, b1, b2, lo, hi, newton, boundary_beyond, a, lam, w, iw):
     """One row of the hip + knee QP; writes ``a`` and ``lam`` (NaN unless certified), returns
     the projected targets (b1', b2')."""
@@ -517,7 +517,7 @@ def _two(c, d, b1, b2, lo, hi, newton, boundary_beyond, a, lam, w, iw):
     return x, y
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def qp_row(active, passive, arm, target, lo, hi, knee_arm, knee_target, knee, tolerance, a, lam, w, iw):
     """One sample of ``_qp.static_optimization``: min Σ a² s.t. the hip (and, with ``knee``, the
     knee) balance Σ arm (A a + P) = target, lo ≤ a ≤ hi; writes ``a`` and ``lam`` (2,) (NaN
@@ -562,7 +562,7 @@ def qp_row(active, passive, arm, target, lo, hi, knee_arm, knee_target, knee, to
     return feasible, (0.0 if feasible else hip_res), hip, knee_m, (0.0 if feasible else knee_res)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def qp_rows(active, passive, arm, target, lo, hi, knee_arm, knee_target, knee, tolerance):
     """:func:`qp_row` of every row: (a, λ, feasible, shortfall, hip moment, knee moment, knee residual)."""
     s, m = active.shape

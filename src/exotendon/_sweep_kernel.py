@@ -22,7 +22,7 @@ from . import muscle as _muscle
 from .curves import get_curve_set
 from .errors import ParameterError
 from .numerics import periodic_derivative
-from .redistribution import bounded_seed
+from .redistribution import UNMET
 
 __all__ = [
     "ACTIVATION_TOLERANCE",
@@ -350,9 +350,7 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     force is solved once (:func:`passive_floor`); the a = 1 force is only lowered after
     :data:`SEED_PLAIN_ITERATIONS` plain steps.
     """
-    base = np.moveaxis(model.base_moment, -2, -1)  # (N, M)
     k, n = m_j.shape
-    fmax = np.asarray(model.arrays.max_isometric_force, dtype=float)
     arm = model.arm_hip
     flexors = model.roles.flexor_mask
     force = np.broadcast_to(model.base_force, (k,) + model.base_force.shape).copy()
@@ -364,7 +362,6 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
             _, high0, _ = force_range(lin, model, model.base_force[None])
         model.cache["seed"] = (lin, floor, high0)
     lin, floor, high0 = model.cache["seed"]
-    low = np.broadcast_to(floor, force.shape)
     high = np.broadcast_to(high0, force.shape).copy()
     rows = np.flatnonzero(np.any(m_j != 0.0, axis=-1))
     moment = np.broadcast_to(model.base_moment, force.shape).copy()
@@ -372,19 +369,13 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     branch = np.zeros((k, n), dtype=np.int8)
     change = np.zeros(k)
     iterations = 0
-    base_first = np.broadcast_to(model.base_moment[:, None, :], (base.shape[1], 1, n))  # (M, 1, N)
-    low_moment_first = np.moveaxis(arm * floor, 0, 0)[:, None, :]  # J-independent (M, 1, N)
+    low_moment = np.ascontiguousarray(arm * floor)  # J-independent (M, N)
+    fi, ei = np.flatnonzero(flexors), np.flatnonzero(~flexors)
+    m_j = np.ascontiguousarray(m_j, dtype=float)
     for iterations in range(1, SEED_MAX_ITERATIONS + 1):
-        # the bounded rule on muscles-first views of the rows (kernel entry: no checks, no copies)
-        new_first, short_rows, _, _, branch_rows = bounded_seed(
-            base_first, m_j[rows], np.broadcast_to(low_moment_first, (base.shape[1], rows.size, n)),
-            np.moveaxis(arm * high[rows], 1, 0), flexors)
-        new_moment = np.moveaxis(new_first, 0, 1)  # (R, M, N)
-        # F = M_new / arm, written relative to the calibration so that J = 0 is exact
-        new_force = model.base_force + (new_moment - model.base_moment) / arm
-        change[rows] = np.max(np.abs(new_force - force[rows]), axis=(-2, -1))
-        force[rows], moment[rows] = new_force, new_moment
-        shortfall[rows], branch[rows] = short_rows, branch_rows
+        # the bounded rule and the new forces, compiled, one pass over the rows (issue 13)
+        _jit.seed_step(rows, m_j, model.base_moment, model.base_force, arm, low_moment, high, fi, ei, UNMET,
+                       force, moment, shortfall, branch, change)
         if rows.size == 0:
             break
         with np.errstate(all="ignore"):

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _sweep_jit as _jit
 from ._fields import finite_array as _array
 from ._qp import (
     KneeBalance,
@@ -61,6 +62,7 @@ __all__ = [
     "SeedRedistribution",
     "redistribute_seed",
     "bounded_seed",
+    "UNMET",
     "KneeBalance",
     "StaticOptimizationResult",
     "static_optimization",
@@ -79,16 +81,16 @@ FLEXOR_MASK.setflags(write=False)
 
 #: Seed branch codes (``SeedRedistribution.branch``).
 #: M_T > 0 and M_J ≤ M_T: the flexors supply M_T − M_J, extensors unchanged (eq. 21).
-SEED_FLEXORS_ABSORB: int = 0
+SEED_FLEXORS_ABSORB: int = _jit.FLEXORS_ABSORB
 #: M_T > 0 and M_J > M_T: flexors off, extensors add M_J − M_T of extension (eq. 22).
-SEED_EXTENSORS_RESIST: int = 1
+SEED_EXTENSORS_RESIST: int = _jit.EXTENSORS_RESIST
 #: M_T ≤ 0: the flexor group produces no net flexion; flexors unchanged, extensors add M_J.
-SEED_NO_FLEXOR_DEMAND: int = 2
+SEED_NO_FLEXOR_DEMAND: int = _jit.NO_FLEXOR_DEMAND
 
 #: Relative size below which a muscle-group moment sum counts as cancelled to round-off.
 _CANCELLATION = 1e-12
 #: Relative size below which an undistributed remainder of the bounded rule is round-off.
-_UNMET = 1e-12
+UNMET = 1e-12
 
 # ============================================================================ seed mode
 
@@ -271,32 +273,6 @@ def redistribute_seed(
     )
 
 
-def _water_fill(amount: np.ndarray, weights: np.ndarray, room: np.ndarray, rounds: int | None = None) -> np.ndarray:
-    """Share ``amount`` (...) ≥ 0 among the muscles in proportion to ``weights`` (G, ...) ≥ 0, each
-    capped at its ``room`` (G, ...) ≥ 0; a capped muscle's excess goes to the others in their
-    proportions (at most ``rounds`` rounds, default G; vectorized over the samples). Muscles FIRST
-    here (sums over muscles are then sums of G contiguous slabs). Returns the shares (G, ...);
-    Σ shares = min(amount, Σ room over the muscles of positive weight)."""
-    given = np.zeros(room.shape)
-    amount = np.asarray(amount, dtype=float)
-    left = np.where(amount <= _UNMET, 0.0, amount)
-    if not np.any(left > 0.0):
-        return given
-    open_ = (weights > 0.0) & (room > 0.0)
-    for _ in range(room.shape[0] if rounds is None else rounds):  # rounds, not a loop over samples
-        w = np.where(open_, weights, 0.0)
-        w_sum = w.sum(axis=0)
-        scale = np.where(w_sum > 0.0, left / np.where(w_sum > 0.0, w_sum, 1.0), 0.0)
-        step = np.minimum(w * scale, room - given)
-        given += step
-        left = left - step.sum(axis=0)
-        left = np.where(left <= _UNMET * (1.0 + amount), 0.0, left)  # round-off is not a remainder
-        open_ &= given < room
-        if not np.any((left > 0.0) & open_.any(axis=0)):
-            break
-    return given
-
-
 def _bounded_seed(base, m_j, mask, moment_range) -> SeedRedistribution:
     """The bounded seed rule (docs/sweep.md "seed"): eqs. 21–22 on the active parts.
 
@@ -361,52 +337,19 @@ def bounded_seed(base: np.ndarray, m_j: np.ndarray, low: np.ndarray, high: np.nd
     n_muscles = base.shape[0]
     mask = np.asarray(flexor_mask, dtype=bool)
     fi, ei = np.flatnonzero(mask), np.flatnonzero(~mask)
-    q, h, b = low, high, base
-    lo, hi = np.minimum(q, h), np.maximum(q, h)
-    current = np.clip(b, lo, hi)
-    # a baseline outside its range by round-off only is inside (no clipping, no shortfall)
-    current = np.where(np.abs(current - b) <= _UNMET * (1.0 + np.abs(b)), b, current)
     m_j = np.asarray(m_j, dtype=float)
-    pos = np.maximum(m_j, 0.0)
-    neg = np.maximum(-m_j, 0.0)
-    cur_f, q_f = current[fi], q[fi]
-    active_flex = np.maximum(cur_f - q_f, 0.0)  # u_i ≥ 0 (flexors)
-    t = active_flex.sum(axis=0)
-    absorbed = np.minimum(pos, t)
-    fraction = np.where(t > 0.0, absorbed / np.where(t > 0.0, t, 1.0), 0.0)
-    new_f = cur_f - active_flex * fraction
-    # extensors: extra extension R, water-filled up to a = 1
-    rest = pos - absorbed
-    cur_e, q_e = current[ei], q[ei]
-    ext_active = np.maximum(q_e - cur_e, 0.0)
-    ext_capacity = np.maximum(q_e - h[ei], 0.0)
-    has_active = ext_active.sum(axis=0) > 0.0
-    room_ext = np.maximum(cur_e - lo[ei], 0.0)
-    taken = _water_fill(rest, np.where(has_active, ext_active, ext_capacity), room_ext, n_muscles)
-    # what the active extensors cannot take goes to any extensor with room, by capacity
-    taken += _water_fill(np.maximum(rest - taken.sum(axis=0), 0.0), ext_capacity, room_ext - taken, n_muscles)
-    new_e = cur_e - taken
-    # a negative spring moment: the flexors add flexion up to a = 1
-    added = np.zeros(new_f.shape)
-    if np.any(neg > 0.0):
-        flex_capacity = np.maximum(h[fi] - q_f, 0.0)
-        has_flex = t > 0.0
-        room_flex = np.maximum(hi[fi] - new_f, 0.0)
-        added = _water_fill(neg, np.where(has_flex, active_flex, flex_capacity), room_flex, n_muscles)
-        added += _water_fill(np.maximum(neg - added.sum(axis=0), 0.0), flex_capacity, room_flex - added, n_muscles)
-        new_f += added
-    new = np.empty(current.shape)
-    new[fi], new[ei] = new_f, new_e
-    # unmet parts, exactly 0 when the water-filling gave everything (round-off removed)
-    extra = taken.sum(axis=0)
-    unmet_ext = rest - extra
-    unmet_ext = np.where(unmet_ext <= _UNMET * (1.0 + rest), 0.0, unmet_ext)
-    unmet_flex = neg - added.sum(axis=0)
-    unmet_flex = np.where(unmet_flex <= _UNMET * (1.0 + neg), 0.0, unmet_flex)
-    shortfall = np.sum(b - current, axis=0) - unmet_ext + unmet_flex
-    branch = np.where(t <= 0.0, SEED_NO_FLEXOR_DEMAND,
-                      np.where(pos <= t, SEED_FLEXORS_ABSORB, SEED_EXTENSORS_RESIST)).astype(np.int8)
-    return new, shortfall, t, extra, branch
+    lead = np.broadcast_shapes(base.shape[1:], low.shape[1:], high.shape[1:], m_j.shape)
+    size = int(np.prod(lead, dtype=int))
+
+    def flat(x):
+        return np.ascontiguousarray(np.broadcast_to(x, (n_muscles,) + lead), dtype=float).reshape(n_muscles, size)
+
+    # compiled, one sample at a time (exotendon._sweep_jit.seed_sample, the sweep's own rule)
+    new, shortfall, t, extra, branch = _jit.seed_rows(
+        flat(base), np.ascontiguousarray(np.broadcast_to(m_j, lead), dtype=float).reshape(size),
+        flat(low), flat(high), fi, ei, UNMET)
+    return (new.reshape((n_muscles,) + lead), shortfall.reshape(lead), t.reshape(lead), extra.reshape(lead),
+            branch.reshape(lead))
 
 
 # ============================================================================ MDC
