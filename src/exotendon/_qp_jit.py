@@ -6,7 +6,10 @@ documented in :mod:`exotendon._qp`: the breakpoint solve of the hip-only QP, and
 the hip-priority projection on the reachable zonotope, the boundary solve of an unreachable
 target, the dual active-set Newton and the 3^M active-set enumeration. A compiled loop over rows
 replaces the vectorized NumPy passes: each row stops as soon as it is solved (the NumPy version
-re-evaluated every candidate of every row) and no temporaries are allocated.
+re-evaluated every candidate of every row) and no temporaries are allocated: each row is copied
+into the rows of one scratch array ``w`` (its rows named below), on which the solvers work by
+index (no array views in the per-row loop, whose reference counting cost more than the
+arithmetic).
 
 The functions are compiled on first use and cached on disk (``cache=True``: the next process
 loads the machine code instead of compiling). Inputs are C-contiguous float64 arrays; the
@@ -19,7 +22,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["solve_one_rows", "project_two_rows", "boundary_two_rows", "newton_two_rows",
-           "enumerate_two_rows", "solve_two_rows", "qp_row", "qp_rows"]
+           "enumerate_two_rows", "solve_two_rows", "qp_row", "qp_rows", "activation", "scratch"]
 
 #: Iterations of the dual active-set Newton of the hip + knee QP before the exact enumeration
 #: takes over the unconverged samples.
@@ -33,200 +36,216 @@ NEWTON_REGULARIZATION = 0.1
 NEWTON_ACCEPT = 1e-2
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+
+_J = dict(cache=True, error_model="numpy")
+
+# rows of the scratch ``w`` (_NW, 2M) float; ``iw`` (4, M) int holds order, state, flip, parallel
+(_C, _D, _LO, _HI, _A, _GX, _GY, _ANG, _SX, _SY, _PX, _PY, _FR, _AL, _LS, _HS, _BR, _CA, _AOK, _AFB,
+ _NW) = range(21)
+_ORDER, _STATE, _FLIP, _PAR = range(4)
+
+
+@njit(inline="always", **_J)
 def _clip(x, lo, hi):
     return min(max(x, lo), hi)
 
 
-@njit(cache=True, error_model="numpy")
-def _one(c, b, lo, hi, a, breaks):
-    """One row of the hip-only QP (``_qp._solve_one_equality``); writes ``a``, returns (λ, b').
-    ``breaks`` is scratch of 2M."""
-    m = c.size
+@njit(**_J)
+def scratch(n_muscles):
+    """(w, iw): the scratch arrays of the row solvers for ``n_muscles`` muscles."""
+    return np.empty((_NW, 2 * n_muscles)), np.empty((4, n_muscles), dtype=np.int64)
+
+
+@njit(**_J)
+def _one(w, m, c, lo, hi, a, b):
+    """The hip-only QP (``_qp._solve_one_equality``) of rows ``c``, ``lo``, ``hi`` of ``w`` with
+    target ``b``; writes row ``a``; returns (λ, b')."""
     g_min = 0.0
     g_max = 0.0
     for i in range(m):
-        if c[i] > 0.0:
-            g_min += c[i] * lo[i]
-            g_max += c[i] * hi[i]
+        ci = w[c, i]
+        if ci > 0.0:
+            g_min += ci * w[lo, i]
+            g_max += ci * w[hi, i]
         else:
-            g_min += c[i] * hi[i]
-            g_max += c[i] * lo[i]
+            g_min += ci * w[hi, i]
+            g_max += ci * w[lo, i]
     b_proj = _clip(b, g_min, g_max)
     for i in range(m):
-        if c[i] != 0.0:
-            breaks[i] = lo[i] / c[i]
-            breaks[m + i] = hi[i] / c[i]
+        ci = w[c, i]
+        if ci != 0.0:
+            w[_BR, i] = w[lo, i] / ci
+            w[_BR, m + i] = w[hi, i] / ci
         else:
-            breaks[i] = 0.0
-            breaks[m + i] = 0.0
+            w[_BR, i] = 0.0
+            w[_BR, m + i] = 0.0
     for i in range(1, 2 * m):  # insertion sort of the 2M breakpoints
-        v = breaks[i]
+        v = w[_BR, i]
         j = i - 1
-        while j >= 0 and breaks[j] > v:
-            breaks[j + 1] = breaks[j]
+        while j >= 0 and w[_BR, j] > v:
+            w[_BR, j + 1] = w[_BR, j]
             j -= 1
-        breaks[j + 1] = v
+        w[_BR, j + 1] = v
     k = 0
     for j in range(2 * m):
         g = 0.0
         for i in range(m):
-            g += _clip(breaks[j] * c[i], lo[i], hi[i]) * c[i]
+            g += _clip(w[_BR, j] * w[c, i], w[lo, i], w[hi, i]) * w[c, i]
         if g < b_proj:
             k += 1
     k = min(max(k, 1), 2 * m - 1)
-    mid = 0.5 * (breaks[k - 1] + breaks[k])
+    mid = 0.5 * (w[_BR, k - 1] + w[_BR, k])
     alpha = 0.0
     beta = 0.0
     for i in range(m):
-        x = mid * c[i]
-        if x > lo[i] and x < hi[i]:
-            alpha += c[i] * c[i]
+        ci = w[c, i]
+        x = mid * ci
+        if x > w[lo, i] and x < w[hi, i]:
+            alpha += ci * ci
         else:
-            beta += c[i] * _clip(x, lo[i], hi[i])
+            beta += ci * _clip(x, w[lo, i], w[hi, i])
     lam = (b_proj - beta) / alpha if alpha > 0.0 else mid
     for i in range(m):
-        zero_clip = _clip(0.0, lo[i], hi[i])
+        ci, lo_i, hi_i = w[c, i], w[lo, i], w[hi, i]
+        zero_clip = _clip(0.0, lo_i, hi_i)
         if b >= g_max:
-            a[i] = hi[i] if c[i] > 0.0 else (lo[i] if c[i] < 0.0 else zero_clip)
+            w[a, i] = hi_i if ci > 0.0 else (lo_i if ci < 0.0 else zero_clip)
         elif b <= g_min:
-            a[i] = lo[i] if c[i] > 0.0 else (hi[i] if c[i] < 0.0 else zero_clip)
+            w[a, i] = lo_i if ci > 0.0 else (hi_i if ci < 0.0 else zero_clip)
         else:
-            a[i] = _clip(lam * c[i], lo[i], hi[i])
+            w[a, i] = _clip(lam * ci, lo_i, hi_i)
     return lam, b_proj
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_J)
+def _load(w, m, r, c, d, lo, hi):
+    for i in range(m):
+        w[_C, i] = c[r, i]
+        w[_D, i] = d[r, i]
+        w[_LO, i] = lo[r, i]
+        w[_HI, i] = hi[r, i]
+
+
+@njit(**_J)
 def solve_one_rows(c, b, lo, hi):
     """(a, λ, b') of every row: min ½|a|² s.t. c·a = b' (b projected on the reachable range)."""
     s, m = c.shape
     a = np.empty((s, m))
     lam = np.empty(s)
     b_proj = np.empty(s)
-    breaks = np.empty(2 * m)
+    w, _ = scratch(m)
     for r in range(s):
-        lam[r], b_proj[r] = _one(c[r], b[r], lo[r], hi[r], a[r], breaks)
+        _load(w, m, r, c, c, lo, hi)
+        lam[r], b_proj[r] = _one(w, m, _C, _LO, _HI, _A, b[r])
+        for i in range(m):
+            a[r, i] = w[_A, i]
     return a, lam, b_proj
 
 
-@njit(cache=True, error_model="numpy")
-def _tolerances(c, d, b1, b2, lo, hi):
-    """(equality [N·m], box [1]) acceptance tolerances of one row (``_qp._two_tolerances``)."""
+@njit(**_J)
+def _tolerances(w, m, b1, b2):
+    """(equality [N·m], box [1]) acceptance tolerances of the loaded row (``_qp._two_tolerances``)."""
     eq_scale = 0.0
     big = 0.0
-    for i in range(c.size):
-        bound = max(abs(lo[i]), abs(hi[i]))
-        eq_scale += (abs(c[i]) + abs(d[i])) * bound
+    for i in range(m):
+        bound = max(abs(w[_LO, i]), abs(w[_HI, i]))
+        eq_scale += (abs(w[_C, i]) + abs(w[_D, i])) * bound
         big = max(big, bound)
     eq_scale += abs(b1) + abs(b2)
     return 1e-10 * max(eq_scale, 1e-300), 1e-10 * (1.0 + big)
 
 
-@njit(cache=True, error_model="numpy")
-def _angle_order(gx, gy, angle, order):
-    """Fill ``order`` with the indices sorting the generators by angle (stable insertion sort,
-    as NumPy's argsort for M ≤ 16); ``angle`` is scratch."""
-    m = gx.size
-    for i in range(m):
-        angle[i] = np.arctan2(gy[i], gx[i])
-        order[i] = i
-    for i in range(1, m):
-        j = i
-        while j > 0 and angle[order[j - 1]] > angle[order[j]]:
-            order[j - 1], order[j] = order[j], order[j - 1]
-            j -= 1
-
-
-@njit(cache=True, error_model="numpy")
-def _walk(c, d, lo, hi, w, iw):
-    """The zonotope's polygon walk: fills flip (iw[2]), order (iw[0]) and the sorted steps
-    sx, sy (w[3], w[4]); returns the first vertex (bx, by). ``w`` (16, 2M) and ``iw`` (4, M)
-    are scratch."""
-    m = c.size
-    gx = w[0, :m]
-    gy = w[1, :m]
-    flip = iw[2]
+@njit(**_J)
+def _walk(w, iw, m):
+    """The zonotope's polygon walk of the loaded row: flip (iw[_FLIP]), the generators' order by
+    angle (iw[_ORDER], a stable insertion sort as NumPy's argsort for M ≤ 16) and the sorted
+    steps (w[_SX], w[_SY]); returns the first vertex (bx, by)."""
     base_x = 0.0
     base_y = 0.0
     for i in range(m):
-        base_x += c[i] * lo[i]
-        base_y += d[i] * lo[i]
+        base_x += w[_C, i] * w[_LO, i]
+        base_y += w[_D, i] * w[_LO, i]
     fx = 0.0
     fy = 0.0
     for i in range(m):
-        wi = hi[i] - lo[i]
-        gx[i] = c[i] * wi
-        gy[i] = d[i] * wi
-        flip[i] = 1 if ((gy[i] < 0.0) or (gy[i] == 0.0 and gx[i] < 0.0)) else 0
-        if flip[i] == 1:
-            fx += gx[i]
-            fy += gy[i]
-            gx[i] = -gx[i]
-            gy[i] = -gy[i]
-    order = iw[0]
-    _angle_order(gx, gy, w[2, :m], order)
-    sx = w[3, :m]
-    sy = w[4, :m]
+        wi = w[_HI, i] - w[_LO, i]
+        gx = w[_C, i] * wi
+        gy = w[_D, i] * wi
+        if (gy < 0.0) or (gy == 0.0 and gx < 0.0):
+            iw[_FLIP, i] = 1
+            fx += gx
+            fy += gy
+            gx, gy = -gx, -gy
+        else:
+            iw[_FLIP, i] = 0
+        w[_GX, i] = gx
+        w[_GY, i] = gy
+        w[_ANG, i] = np.arctan2(gy, gx)
+        iw[_ORDER, i] = i
+    for i in range(1, m):
+        j = i
+        while j > 0 and w[_ANG, iw[_ORDER, j - 1]] > w[_ANG, iw[_ORDER, j]]:
+            iw[_ORDER, j - 1], iw[_ORDER, j] = iw[_ORDER, j], iw[_ORDER, j - 1]
+            j -= 1
     for i in range(m):
-        sx[i] = gx[order[i]]
-        sy[i] = gy[order[i]]
+        w[_SX, i] = w[_GX, iw[_ORDER, i]]
+        w[_SY, i] = w[_GY, iw[_ORDER, i]]
     return base_x + fx, base_y + fy
 
 
-@njit(cache=True, error_model="numpy")
-def _project(c, d, b1, b2, lo, hi, w, iw):
-    """Hip-priority projection of one row's (b1, b2) on its zonotope (``_qp._project_two``)."""
-    m = c.size
-    bx, by = _walk(c, d, lo, hi, w, iw)
-    sx = w[3, :m]
-    sy = w[4, :m]
+@njit(**_J)
+def _project(w, iw, m, b1, b2):
+    """Hip-priority projection of (b1, b2) on the loaded row's zonotope (``_qp._project_two``)."""
+    bx, by = _walk(w, iw, m)
     n = 2 * m
-    px = w[5]
-    py = w[6]
     cx = 0.0  # the running sums of the steps, added to the first vertex (NumPy's order)
     cy = 0.0
+    x_min = np.inf
+    x_max = -np.inf
     for j in range(n):
-        px[j] = bx + cx
-        py[j] = by + cy
-        cx += sx[j] if j < m else -sx[j - m]
-        cy += sy[j] if j < m else -sy[j - m]
-    x_proj = _clip(b1, px.min(), px.max())
+        w[_PX, j] = bx + cx
+        w[_PY, j] = by + cy
+        x_min = min(x_min, w[_PX, j])
+        x_max = max(x_max, w[_PX, j])
+        cx += w[_SX, j] if j < m else -w[_SX, j - m]
+        cy += w[_SY, j] if j < m else -w[_SY, j - m]
+    x_proj = _clip(b1, x_min, x_max)
     y_low = np.inf
     y_high = -np.inf
     for j in range(n):
         q = (j + 1) % n
-        if min(px[j], px[q]) <= x_proj <= max(px[j], px[q]):
-            dx = px[q] - px[j]
+        pxj, pxq, pyj, pyq = w[_PX, j], w[_PX, q], w[_PY, j], w[_PY, q]
+        if min(pxj, pxq) <= x_proj <= max(pxj, pxq):
+            dx = pxq - pxj
             if dx != 0.0:
-                t = _clip((x_proj - px[j]) / dx, 0.0, 1.0)
-                yc = py[j] + t * (py[q] - py[j])
+                t = _clip((x_proj - pxj) / dx, 0.0, 1.0)
+                yc = pyj + t * (pyq - pyj)
                 y_low = min(y_low, yc)
                 y_high = max(y_high, yc)
             else:
-                y_low = min(y_low, min(py[j], py[q]))
-                y_high = max(y_high, max(py[j], py[q]))
+                y_low = min(y_low, min(pyj, pyq))
+                y_high = max(y_high, max(pyj, pyq))
     return x_proj, _clip(b2, y_low, y_high)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_J)
 def project_two_rows(c, d, b1, b2, lo, hi):
     """(b1', b2') of every row (hip-priority projection)."""
     s, m = c.shape
     x = np.empty(s)
     y = np.empty(s)
-    w = np.empty((16, 2 * m))
-    iw = np.empty((4, m), dtype=np.int64)
+    w, iw = scratch(m)
     for r in range(s):
-        x[r], y[r] = _project(c[r], d[r], b1[r], b2[r], lo[r], hi[r], w, iw)
+        _load(w, m, r, c, d, lo, hi)
+        x[r], y[r] = _project(w, iw, m, b1[r], b2[r])
     return x, y
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_J)
 def _pinv2(g11, g12, g22):
     det = g11 * g22 - g12 * g12
     trace = g11 + g22
-    full = det > 1e-12 * trace * trace
-    if full:
+    if det > 1e-12 * trace * trace:
         return g22 / det, -g12 / det, g11 / det, True
     if trace > 0.0:
         t2 = trace * trace
@@ -234,21 +253,33 @@ def _pinv2(g11, g12, g22):
     return 0.0, 0.0, 0.0, False
 
 
-@njit(cache=True, error_model="numpy")
-def _boundary(c, d, b1, b2, lo, hi, a, w, iw):
-    """One row ON the zonotope's boundary (``_qp._boundary_two``); writes ``a``, returns ok."""
-    m = c.size
-    bx, by = _walk(c, d, lo, hi, w, iw)
-    flip, order, sx, sy = iw[2], iw[0], w[3, :m], w[4, :m]
+@njit(**_J)
+def _boundary(w, iw, m, b1, b2):
+    """The loaded row's target ON its zonotope's boundary (``_qp._boundary_two``); writes
+    w[_A]; returns ok. Needs :func:`_walk` of the row done (as :func:`_project` does)."""
     n = 2 * m
+    bx = 0.0
+    by = 0.0
+    for i in range(m):  # the first vertex, as _walk computed it
+        bx += w[_C, i] * w[_LO, i]
+        by += w[_D, i] * w[_LO, i]
+    fx = 0.0
+    fy = 0.0
+    for i in range(m):
+        if iw[_FLIP, i] == 1:
+            wi = w[_HI, i] - w[_LO, i]
+            fx += w[_C, i] * wi
+            fy += w[_D, i] * wi
+    bx += fx
+    by += fy
     best = np.inf
     edge = 0
     t_e = 0.0
     cx = 0.0
     cy = 0.0
     for j in range(n):
-        ex = sx[j] if j < m else -sx[j - m]
-        ey = sy[j] if j < m else -sy[j - m]
+        ex = w[_SX, j] if j < m else -w[_SX, j - m]
+        ey = w[_SY, j] if j < m else -w[_SY, j - m]
         cx += ex
         cy += ey
         length2 = ex * ex + ey * ey
@@ -260,90 +291,91 @@ def _boundary(c, d, b1, b2, lo, hi, a, w, iw):
                 best, edge, t_e = dist, j, t
     first = edge < m
     j = edge if first else edge - m
-    fraction = w[5, :m]
     for p in range(m):
         if first:
             tp = 1.0 if p < j else (t_e if p == j else 0.0)
         else:
             tp = 0.0 if p < j else (1.0 - t_e if p == j else 1.0)
-        fraction[order[p]] = tp
+        w[_FR, iw[_ORDER, p]] = tp
     for i in range(m):
-        wi = hi[i] - lo[i]
-        a[i] = hi[i] - fraction[i] * wi if flip[i] == 1 else lo[i] + fraction[i] * wi
-        if c[i] == 0.0 and d[i] == 0.0:
-            a[i] = _clip(0.0, lo[i], hi[i])
+        wi = w[_HI, i] - w[_LO, i]
+        if w[_C, i] == 0.0 and w[_D, i] == 0.0:
+            w[_A, i] = _clip(0.0, w[_LO, i], w[_HI, i])
+        elif iw[_FLIP, i] == 1:
+            w[_A, i] = w[_HI, i] - w[_FR, i] * wi
+        else:
+            w[_A, i] = w[_LO, i] + w[_FR, i] * wi
     # generators parallel to the edge share it: a one-equality QP along it
-    ex, ey = sx[j], sy[j]
+    ex, ey = w[_SX, j], w[_SY, j]
     e_norm = np.hypot(ex, ey)
-    parallel = iw[3]
-    parallel[:] = 0
     count = 0
     for p in range(m):
-        nrm = np.hypot(sx[p], sy[p])
-        par = (abs(sx[p] * ey - sy[p] * ex) <= 1e-9 * nrm * e_norm) and nrm > 0.0
+        nrm = np.hypot(w[_SX, p], w[_SY, p])
+        par = (abs(w[_SX, p] * ey - w[_SY, p] * ex) <= 1e-9 * nrm * e_norm) and nrm > 0.0
+        iw[_PAR, iw[_ORDER, p]] = 1 if (par or p == j) else 0
         if par or p == j:
-            parallel[order[p]] = 1
             count += 1
     if count > 1:
         ux, uy = ex / e_norm, ey / e_norm
-        along, lo_s, hi_s = w[6, :m], w[7, :m], w[8, :m]
         for i in range(m):
-            along[i] = ux * c[i] + uy * d[i]
-            lo_s[i] = lo[i] if parallel[i] == 1 else a[i]
-            hi_s[i] = hi[i] if parallel[i] == 1 else a[i]
-        _one(along, ux * b1 + uy * b2, lo_s, hi_s, a, w[9])
-    eq_tol, box_tol = _tolerances(c, d, b1, b2, lo, hi)
+            w[_AL, i] = ux * w[_C, i] + uy * w[_D, i]
+            w[_LS, i] = w[_LO, i] if iw[_PAR, i] == 1 else w[_A, i]
+            w[_HS, i] = w[_HI, i] if iw[_PAR, i] == 1 else w[_A, i]
+        _one(w, m, _AL, _LS, _HS, _A, ux * b1 + uy * b2)
+    eq_tol, box_tol = _tolerances(w, m, b1, b2)
     s1 = 0.0
     s2 = 0.0
     box = -np.inf
     for i in range(m):
-        s1 += c[i] * a[i]
-        s2 += d[i] * a[i]
-        box = max(box, max(lo[i] - a[i], a[i] - hi[i]))
+        s1 += w[_C, i] * w[_A, i]
+        s2 += w[_D, i] * w[_A, i]
+        box = max(box, max(w[_LO, i] - w[_A, i], w[_A, i] - w[_HI, i]))
     for i in range(m):
-        a[i] = min(max(a[i], lo[i]), hi[i])
+        w[_A, i] = min(max(w[_A, i], w[_LO, i]), w[_HI, i])
     return max(abs(s1 - b1), abs(s2 - b2)) <= eq_tol and box <= box_tol
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_J)
 def boundary_two_rows(c, d, b1, b2, lo, hi):
     """(a, ok) of every row whose target lies on its zonotope's boundary."""
     s, m = c.shape
     a = np.empty((s, m))
     ok = np.empty(s, dtype=np.bool_)
-    w = np.empty((16, 2 * m))
-    iw = np.empty((4, m), dtype=np.int64)
+    w, iw = scratch(m)
     for r in range(s):
-        ok[r] = _boundary(c[r], d[r], b1[r], b2[r], lo[r], hi[r], a[r], w, iw)
+        _load(w, m, r, c, d, lo, hi)
+        _walk(w, iw, m)
+        ok[r] = _boundary(w, iw, m, b1[r], b2[r])
+        for i in range(m):
+            a[r, i] = w[_A, i]
     return a, ok
 
 
-@njit(cache=True, error_model="numpy")
-def _newton(c, d, b1, b2, lo, hi, a, lam):
-    """One row of the dual active-set Newton (``_qp._newton_two``); writes ``a``, ``lam``."""
-    m = c.size
-    eq_tol, _ = _tolerances(c, d, b1, b2, lo, hi)
+@njit(**_J)
+def _newton(w, m, b1, b2):
+    """The dual active-set Newton (``_qp._newton_two``) of the loaded row; writes w[_A];
+    returns (converged, λ₁, λ₂)."""
+    eq_tol, _ = _tolerances(w, m, b1, b2)
     eq_tol *= NEWTON_ACCEPT
     g11a = 0.0
     g12a = 0.0
     g22a = 0.0
     for i in range(m):
-        g11a += c[i] * c[i]
-        g12a += c[i] * d[i]
-        g22a += d[i] * d[i]
+        ci, di = w[_C, i], w[_D, i]
+        g11a += ci * ci
+        g12a += ci * di
+        g22a += di * di
     p11, p12, p22, _ = _pinv2(g11a, g12a, g22a)
     l1 = p11 * b1 + p12 * b2
     l2 = p12 * b1 + p22 * b2
     converged = False
     for iteration in range(NEWTON_ITERATIONS + 1):
-        r1 = b1
-        r2 = b2
         s1 = 0.0
         s2 = 0.0
         for i in range(m):
-            ai = _clip(l1 * c[i] + l2 * d[i], lo[i], hi[i])
-            s1 += c[i] * ai
-            s2 += d[i] * ai
+            ai = _clip(l1 * w[_C, i] + l2 * w[_D, i], w[_LO, i], w[_HI, i])
+            s1 += w[_C, i] * ai
+            s2 += w[_D, i] * ai
         r1 = b1 - s1
         r2 = b2 - s2
         if max(abs(r1), abs(r2)) <= eq_tol:
@@ -355,56 +387,52 @@ def _newton(c, d, b1, b2, lo, hi, a, lam):
         g12 = 0.0
         g22 = 0.0
         for i in range(m):
-            x = l1 * c[i] + l2 * d[i]
-            if x > lo[i] and x < hi[i]:
-                g11 += c[i] * c[i]
-                g12 += c[i] * d[i]
-                g22 += d[i] * d[i]
+            ci, di = w[_C, i], w[_D, i]
+            x = l1 * ci + l2 * di
+            if x > w[_LO, i] and x < w[_HI, i]:
+                g11 += ci * ci
+                g12 += ci * di
+                g22 += di * di
         mu = NEWTON_REGULARIZATION if g11 * g22 - g12 * g12 <= 1e-12 * (g11 + g22) ** 2 else 0.0
         p11, p12, p22, _ = _pinv2(g11 + mu * g11a, g12 + mu * g12a, g22 + mu * g22a)
         l1 += p11 * r1 + p12 * r2
         l2 += p12 * r1 + p22 * r2
     for i in range(m):
-        a[i] = _clip(l1 * c[i] + l2 * d[i], lo[i], hi[i])
-    lam[0] = l1
-    lam[1] = l2
-    return converged
+        w[_A, i] = _clip(l1 * w[_C, i] + l2 * w[_D, i], w[_LO, i], w[_HI, i])
+    return converged, l1, l2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_J)
 def newton_two_rows(c, d, b1, b2, lo, hi):
     """(a, λ, converged) of every row (targets already projected)."""
     s, m = c.shape
     a = np.empty((s, m))
     lam = np.empty((s, 2))
     conv = np.empty(s, dtype=np.bool_)
+    w, _ = scratch(m)
     for r in range(s):
-        conv[r] = _newton(c[r], d[r], b1[r], b2[r], lo[r], hi[r], a[r], lam[r])
+        _load(w, m, r, c, d, lo, hi)
+        conv[r], lam[r, 0], lam[r, 1] = _newton(w, m, b1[r], b2[r])
+        for i in range(m):
+            a[r, i] = w[_A, i]
     return a, lam, conv
 
 
-@njit(cache=True, error_model="numpy")
-def _enumerate(c, d, b1, b2, lo, hi, a, lam, w, iw):
-    """One row by enumeration of the 3^M active sets (``_qp._enumerate_two``); writes a, λ."""
-    m = c.size
-    eq_tol, box_tol = _tolerances(c, d, b1, b2, lo, hi)
+@njit(**_J)
+def _enumerate(w, iw, m, b1, b2):
+    """The loaded row by enumeration of the 3^M active sets (``_qp._enumerate_two``); writes
+    w[_A]; returns (λ₁, λ₂), NaN where they do not certify the optimum."""
+    eq_tol, box_tol = _tolerances(w, m, b1, b2)
     n_sets = 3 ** m
-    state = iw[1]
-    cand = w[10, :m]
     best_obj = np.inf
     best_fb = np.inf
-    best_ok = -1
-    best_any = 0
-    a_ok = w[11, :m]
-    a_fb = w[12, :m]
-    lam_ok = w[13, :2]
-    lam_fb = w[14, :2]
-    unique_ok = False
-    unique_fb = False
+    found = False
+    l_ok1 = l_ok2 = l_fb1 = l_fb2 = 0.0
+    unique_ok = unique_fb = False
     for k in range(n_sets):
         code = k
         for i in range(m - 1, -1, -1):  # itertools.product order: the last muscle varies fastest
-            state[i] = code % 3
+            iw[_STATE, i] = code % 3
             code //= 3
         r1 = b1
         r2 = b2
@@ -412,16 +440,18 @@ def _enumerate(c, d, b1, b2, lo, hi, a, lam, w, iw):
         g12 = 0.0
         g22 = 0.0
         for i in range(m):
-            if state[i] == 0:
-                r1 -= lo[i] * c[i]
-                r2 -= lo[i] * d[i]
-            elif state[i] == 2:
-                r1 -= hi[i] * c[i]
-                r2 -= hi[i] * d[i]
+            st = iw[_STATE, i]
+            ci, di = w[_C, i], w[_D, i]
+            if st == 0:
+                r1 -= w[_LO, i] * ci
+                r2 -= w[_LO, i] * di
+            elif st == 2:
+                r1 -= w[_HI, i] * ci
+                r2 -= w[_HI, i] * di
             else:
-                g11 += c[i] * c[i]
-                g12 += c[i] * d[i]
-                g22 += d[i] * d[i]
+                g11 += ci * ci
+                g12 += ci * di
+                g22 += di * di
         p11, p12, p22, full = _pinv2(g11, g12, g22)
         l1 = p11 * r1 + p12 * r2
         l2 = p12 * r1 + p22 * r2
@@ -430,150 +460,156 @@ def _enumerate(c, d, b1, b2, lo, hi, a, lam, w, iw):
         box = -np.inf
         obj = 0.0
         for i in range(m):
-            if state[i] == 0:
-                v = lo[i]
-            elif state[i] == 2:
-                v = hi[i]
+            st = iw[_STATE, i]
+            if st == 0:
+                v = w[_LO, i]
+            elif st == 2:
+                v = w[_HI, i]
             else:
-                v = l1 * c[i] + l2 * d[i]
-            cand[i] = v
-            s1 += v * c[i]
-            s2 += v * d[i]
-            box = max(box, abs(v - 0.5 * (lo[i] + hi[i])) - 0.5 * (hi[i] - lo[i]))
+                v = l1 * w[_C, i] + l2 * w[_D, i]
+            w[_CA, i] = v
+            s1 += v * w[_C, i]
+            s2 += v * w[_D, i]
+            box = max(box, abs(v - 0.5 * (w[_LO, i] + w[_HI, i])) - 0.5 * (w[_HI, i] - w[_LO, i]))
             obj += v * v
         eq_v = max(abs(s1 - b1), abs(s2 - b2))
-        if eq_v <= eq_tol and box <= box_tol:
-            if obj < best_obj:
-                best_obj, best_ok = obj, k
-                a_ok[:] = cand
-                lam_ok[0], lam_ok[1], unique_ok = l1, l2, full
+        if eq_v <= eq_tol and box <= box_tol and obj < best_obj:
+            best_obj, found = obj, True
+            for i in range(m):
+                w[_AOK, i] = w[_CA, i]
+            l_ok1, l_ok2, unique_ok = l1, l2, full
         score = eq_v / eq_tol + max(box, 0.0) / box_tol
         if score < best_fb:
-            best_fb, best_any = score, k
-            a_fb[:] = cand
-            lam_fb[0], lam_fb[1], unique_fb = l1, l2, full
-    if best_ok >= 0:
-        src, l_src, unique = a_ok, lam_ok, unique_ok
-    else:
-        src, l_src, unique = a_fb, lam_fb, unique_fb
+            best_fb = score
+            for i in range(m):
+                w[_AFB, i] = w[_CA, i]
+            l_fb1, l_fb2, unique_fb = l1, l2, full
+    src = _AOK if found else _AFB
+    l1, l2, unique = (l_ok1, l_ok2, unique_ok) if found else (l_fb1, l_fb2, unique_fb)
     certified = 0.0
     for i in range(m):
-        a[i] = _clip(src[i], lo[i], hi[i])
-        certified = max(certified, abs(_clip(l_src[0] * c[i] + l_src[1] * d[i], lo[i], hi[i]) - a[i]))
+        w[_A, i] = _clip(w[src, i], w[_LO, i], w[_HI, i])
+        certified = max(certified, abs(_clip(l1 * w[_C, i] + l2 * w[_D, i], w[_LO, i], w[_HI, i]) - w[_A, i]))
     if unique and certified <= box_tol:
-        lam[0], lam[1] = l_src[0], l_src[1]
-    else:
-        lam[0] = lam[1] = np.nan
-    return best_any
+        return l1, l2
+    return np.nan, np.nan
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_J)
 def enumerate_two_rows(c, d, b1, b2, lo, hi):
     """(a, λ) of every row by enumeration (targets already projected)."""
     s, m = c.shape
     a = np.empty((s, m))
     lam = np.empty((s, 2))
-    w = np.empty((16, 2 * m))
-    iw = np.empty((4, m), dtype=np.int64)
+    w, iw = scratch(m)
     for r in range(s):
-        _enumerate(c[r], d[r], b1[r], b2[r], lo[r], hi[r], a[r], lam[r], w, iw)
+        _load(w, m, r, c, d, lo, hi)
+        lam[r, 0], lam[r, 1] = _enumerate(w, iw, m, b1[r], b2[r])
+        for i in range(m):
+            a[r, i] = w[_A, i]
     return a, lam
 
 
-@njit(cache=True, error_model="numpy")
-def solve_two_rows(c, d, b1, b2, lo, hi, newton, boundary_beyond):
-    """(a, λ, b1', b2') of every row of the hip + knee QP (``_qp._solve_two_equalities``).
-
-    Project; a target moved by more than ``boundary_beyond`` (< 0: never) is solved on the
-    boundary (λ NaN), the others by Newton (if ``newton``); what neither solves to its
-    tolerances goes to the enumeration.
-    """
-    s, m = c.shape
-    a = np.empty((s, m))
-    lam = np.full((s, 2), np.nan)
-    b1p = np.empty(s)
-    b2p = np.empty(s)
-    w = np.empty((16, 2 * m))
-    iw = np.empty((4, m), dtype=np.int64)
-    for r in range(s):
-        b1p[r], b2p[r] = _two(c[r], d[r], b1[r], b2[r], lo[r], hi[r], newton, boundary_beyond, a[r], lam[r], w, iw)
-    return a, lam, b1p, b2p
-
-
-@njit(cache=True, error_model="numpy")
-def _two(c, d, b1, b2, lo, hi, newton, boundary_beyond, a, lam, w, iw):
-    """One row of the hip + knee QP; writes ``a`` and ``lam`` (NaN unless certified), returns
-    the projected targets (b1', b2')."""
-    x, y = _project(c, d, b1, b2, lo, hi, w, iw)
-    lam[0] = lam[1] = np.nan
+@njit(**_J)
+def _two(w, iw, m, b1, b2, newton, boundary_beyond):
+    """The hip + knee QP of the loaded row: project; a target moved by more than
+    ``boundary_beyond`` (< 0: never) on the boundary (λ NaN), the others by Newton (if
+    ``newton``); what neither solves to its tolerances by the enumeration. Writes w[_A];
+    returns (b1', b2', λ₁, λ₂)."""
+    x, y = _project(w, iw, m, b1, b2)
+    l1 = l2 = np.nan
     done = False
     if newton:
         if boundary_beyond >= 0.0 and (abs(b1 - x) > boundary_beyond or abs(b2 - y) > boundary_beyond):
-            done = _boundary(c, d, x, y, lo, hi, a, w, iw)
+            done = _boundary(w, iw, m, x, y)
         else:
-            done = _newton(c, d, x, y, lo, hi, a, lam)
+            done, l1, l2 = _newton(w, m, x, y)
     if not done:
-        _enumerate(c, d, x, y, lo, hi, a, lam, w, iw)
-    return x, y
+        l1, l2 = _enumerate(w, iw, m, x, y)
+    return x, y, l1, l2
 
 
-@njit(cache=True, error_model="numpy")
-def qp_row(active, passive, arm, target, lo, hi, knee_arm, knee_target, knee, tolerance, a, lam, w, iw):
-    """One sample of ``_qp.static_optimization``: min Σ a² s.t. the hip (and, with ``knee``, the
-    knee) balance Σ arm (A a + P) = target, lo ≤ a ≤ hi; writes ``a`` and ``lam`` (2,) (NaN
-    where not feasible, λ₂ NaN without the knee). Returns (feasible, hip shortfall, hip moment,
-    knee moment, knee residual) with the definitions of ``static_optimization``: feasible = the
-    targets reachable and met to ``tolerance``; shortfall / knee residual = target − achieved
-    where infeasible, else 0. ``w`` (16, 2M) float and ``iw`` (4, M) int64 are scratch.
-    """
-    m = active.size
-    c = w[15, :m]
-    d = w[15, m:]
+@njit(**_J)
+def solve_two_rows(c, d, b1, b2, lo, hi, newton, boundary_beyond):
+    """(a, λ, b1', b2') of every row of the hip + knee QP (``_qp._solve_two_equalities``)."""
+    s, m = c.shape
+    a = np.empty((s, m))
+    lam = np.empty((s, 2))
+    b1p = np.empty(s)
+    b2p = np.empty(s)
+    w, iw = scratch(m)
+    for r in range(s):
+        _load(w, m, r, c, d, lo, hi)
+        b1p[r], b2p[r], lam[r, 0], lam[r, 1] = _two(w, iw, m, b1[r], b2[r], newton, boundary_beyond)
+        for i in range(m):
+            a[r, i] = w[_A, i]
+    return a, lam, b1p, b2p
+
+
+@njit(**_J)
+def qp_row(active, passive, arm, knee_arm, r, s, target, knee_target, knee, tolerance, lower, upper, w, iw):
+    """Sample ``r`` (cycle sample ``s``) of ``_qp.static_optimization``: min Σ a² s.t. the hip
+    (and, with ``knee``, the knee) balance Σ arm (A a + P) = target, lower ≤ a ≤ upper, with
+    ``active``, ``passive``, ``lower``, ``upper`` (S, M) read at row ``r`` and ``arm``,
+    ``knee_arm`` (N, M) at row ``s``. The activations are left in ``w[_A]`` (see
+    :func:`activation`). Returns (feasible, hip shortfall, hip moment, knee moment, knee
+    residual, λ₁, λ₂) with the definitions of ``static_optimization``: feasible = the targets
+    reachable and met to ``tolerance``; shortfall / knee residual = target − achieved where
+    infeasible, else 0; λ NaN where infeasible (λ₂ without the knee)."""
+    m = active.shape[1]
     sp = 0.0
+    skp = 0.0
     for i in range(m):
-        c[i] = arm[i] * active[i]
-        sp += arm[i] * passive[i]
+        w[_C, i] = arm[s, i] * active[r, i]
+        sp += arm[s, i] * passive[r, i]
+        w[_D, i] = knee_arm[s, i] * active[r, i]
+        skp += knee_arm[s, i] * passive[r, i]
+        w[_LO, i] = lower[r, i]
+        w[_HI, i] = upper[r, i]
     b = target - sp
     if knee:
-        skp = 0.0
-        for i in range(m):
-            d[i] = knee_arm[i] * active[i]
-            skp += knee_arm[i] * passive[i]
         bk = knee_target - skp
-        bp, bkp = _two(c, d, b, bk, lo, hi, True, tolerance, a, lam, w, iw)
+        bp, bkp, l1, l2 = _two(w, iw, m, b, bk, True, tolerance)
         ok = abs(b - bp) <= tolerance and abs(bk - bkp) <= tolerance
     else:
-        lam[0], bp = _one(c, b, lo, hi, a, w[9])
-        lam[1] = np.nan
+        l1, bp = _one(w, m, _C, _LO, _HI, _A, b)
+        l2 = np.nan
         ok = abs(b - bp) <= tolerance
     hip = 0.0
     knee_m = 0.0
     for i in range(m):
-        f = active[i] * a[i] + passive[i]
-        hip += arm[i] * f
-        knee_m += knee_arm[i] * f
+        f = active[r, i] * w[_A, i] + passive[r, i]
+        hip += arm[s, i] * f
+        knee_m += knee_arm[s, i] * f
     hip_res = target - hip
     feasible = ok and abs(hip_res) <= tolerance
     knee_res = knee_target - knee_m
     if knee:
         feasible = feasible and abs(knee_res) <= tolerance
     if not feasible:
-        lam[0] = lam[1] = np.nan
-    return feasible, (0.0 if feasible else hip_res), hip, knee_m, (0.0 if feasible else knee_res)
+        l1 = l2 = np.nan
+    return feasible, (0.0 if feasible else hip_res), hip, knee_m, (0.0 if feasible else knee_res), l1, l2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(inline="always", **_J)
+def activation(w, i):
+    """Activation of muscle ``i`` left by :func:`qp_row` in its scratch ``w``."""
+    return w[_A, i]
+
+
+@njit(**_J)
 def qp_rows(active, passive, arm, target, lo, hi, knee_arm, knee_target, knee, tolerance):
-    """:func:`qp_row` of every row: (a, λ, feasible, shortfall, hip moment, knee moment, knee residual)."""
+    """:func:`qp_row` of every row (``arm``, ``knee_arm`` per row too): (a, λ, feasible,
+    shortfall, hip moment, knee moment, knee residual)."""
     s, m = active.shape
     a = np.empty((s, m))
     lam = np.empty((s, 2))
     feasible = np.empty(s, dtype=np.bool_)
     out = np.empty((4, s))
-    w = np.empty((16, 2 * m))
-    iw = np.empty((4, m), dtype=np.int64)
+    w, iw = scratch(m)
     for r in range(s):
-        feasible[r], out[0, r], out[1, r], out[2, r], out[3, r] = qp_row(
-            active[r], passive[r], arm[r], target[r], lo[r], hi[r], knee_arm[r], knee_target[r], knee, tolerance,
-            a[r], lam[r], w, iw)
+        feasible[r], out[0, r], out[1, r], out[2, r], out[3, r], lam[r, 0], lam[r, 1] = qp_row(
+            active, passive, arm, knee_arm, r, r, target[r], knee_target[r], knee, tolerance, lo, hi, w, iw)
+        for i in range(m):
+            a[r, i] = w[_A, i]
     return a, lam, feasible, out[0], out[1], out[2], out[3]

@@ -14,7 +14,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._qp_jit import qp_row
+from ._qp_jit import activation as qp_activation
+from ._qp_jit import qp_row, scratch
 
 __all__ = ["consistency_check", "relax_and_solve"]
 
@@ -59,10 +60,7 @@ def relax_and_solve(rows, keep, active, passive, relaxation, coef_a, coef_p, pin
     (= A a + P), ``activation``, ``feasible`` and ``shortfall`` of the row in place."""
     n = rows.size
     m = coef_a.shape[1]
-    a = np.empty(m)
-    lam = np.empty(2)
-    w = np.empty((16, 2 * m))
-    iw = np.empty((4, m), dtype=np.int64)
+    w, iw = scratch(m)
     for j in range(n):
         if not keep[j]:
             continue
@@ -78,11 +76,12 @@ def relax_and_solve(rows, keep, active, passive, relaxation, coef_a, coef_p, pin
                 if np.isfinite(pin_p[row, i]):
                     coef_p[row, i] = pin_p[row, i]
         s = sample[row]
-        ok, short, _, _, _ = qp_row(coef_a[row], coef_p[row], arm_rows[s], target[row], lower[row], upper[row],
-                                    knee_rows[s], knee_target[s], knee, tolerance, a, lam, w, iw)
+        ok, short, _, _, _, _, _ = qp_row(coef_a, coef_p, arm_rows, knee_rows, row, s, target[row], knee_target[s],
+                                          knee, tolerance, lower, upper, w, iw)
         for i in range(m):
-            activation[row, i] = a[i]
-            force[row, i] = coef_a[row, i] * a[i] + coef_p[row, i]
+            a_i = qp_activation(w, i)
+            activation[row, i] = a_i
+            force[row, i] = coef_a[row, i] * a_i + coef_p[row, i]
         feasible[row] = ok
         shortfall[row] = short
 
