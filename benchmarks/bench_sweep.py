@@ -20,7 +20,10 @@ Beside each figure, measured in the same run with the repeats interleaved:
   (:func:`exotendon.muscle.inverse_dynamics`) of the (K, M, N) block, and the ratio
   sweep / pass (what the sweep costs in units of one pass over its result).
 
-CPU time (the steadier figure on a shared machine); min and median of ``--repeats``.
+CPU time (the steadier figure on a shared machine); min and median of ``--repeats``. The
+compiled (numba) kernels are called once on a 2-stiffness grid before the clock starts; what
+that first call costs is printed separately (``compile``: in a fresh process, with an empty
+numba cache and then with the cache it wrote; ``--no-compile`` skips it).
 Targets (issue 13, 2 cores, 1001 stiffnesses): kernel ≤ 20 ms (seed), ≤ 50 ms (static
 optimization), ≤ 100 ms (knee-balanced).
 
@@ -77,6 +80,10 @@ def cases(calibrate_fresh: bool = False) -> dict:
     else:
         cal = fixed_calibration()
     model = kernel.sweep_model(cal)
+    warm = np.asarray(LinearTorsionalSpring().moment(model.hip, np.array([0.0, 100.0])), dtype=float)
+    kernel.seed_kernel(model, warm)  # compiled kernels: compile / load them before any timing
+    for kb in (False, True):
+        kernel.static_optimization_kernel(model, warm, knee_balance=kb, max_iterations=50, tolerance=1e-2)
     out = {}
     for n in SIZES:
         grid = np.linspace(0.0, 1000.0, n)
@@ -96,6 +103,56 @@ def cases(calibrate_fresh: bool = False) -> dict:
     return out
 
 
+_COMPILE_PROBE = """
+import json, sys, time
+sys.path.insert(0, {bench!r})
+import numpy as np
+t = time.perf_counter()
+from bench_sweep import fixed_calibration
+from exotendon import _sweep_kernel as kernel
+from exotendon.spring import LinearTorsionalSpring
+out = {{"import": time.perf_counter() - t}}
+model = kernel.sweep_model(fixed_calibration())
+m = np.asarray(LinearTorsionalSpring().moment(model.hip, np.array([0.0, 100.0])), dtype=float)
+for name, call in (("seed", lambda: kernel.seed_kernel(model, m)),
+                   ("static_optimization", lambda: kernel.static_optimization_kernel(
+                       model, m, knee_balance=False, max_iterations=50, tolerance=1e-2)),
+                   ("knee_balance", lambda: kernel.static_optimization_kernel(
+                       model, m, knee_balance=True, max_iterations=50, tolerance=1e-2))):
+    t = time.perf_counter()
+    call()
+    first = time.perf_counter() - t
+    t = time.perf_counter()
+    call()
+    out[name] = first - (time.perf_counter() - t)
+print(json.dumps(out))
+"""
+
+
+def compile_cost() -> None:
+    """The compiled kernels' first-call cost [s, wall] in fresh processes: numba cache empty, then
+    with the cache the first process wrote (NUMBA_CACHE_DIR = a temporary folder)."""
+    import os
+    import subprocess
+    import tempfile
+
+    probe = _COMPILE_PROBE.format(bench=str(Path(__file__).resolve().parent))
+    with tempfile.TemporaryDirectory(prefix="exotendon-numba-") as tmp:
+        env = dict(os.environ, NUMBA_CACHE_DIR=tmp, PYTHONPATH=str(ROOT / "src"))
+        rows = []
+        for label in ("cache empty", "from the cache"):
+            res = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True)
+            if res.returncode != 0:
+                print(f"compile probe failed: {res.stderr.strip().splitlines()[-1:]}")
+                return
+            rows.append((label, json.loads(res.stdout.strip().splitlines()[-1])))
+    print("first call of the compiled kernels, 2 stiffnesses, fresh process [s wall] "
+          "(first call − second call; the module import includes numba's):")
+    for label, r in rows:
+        print(f"  {label:15s} " + "  ".join(f"{k} {v:6.2f}" for k, v in r.items())
+              + f"  total {sum(r.values()):6.2f}")
+
+
 def _ms(x: float) -> str:
     return f"{x * 1e3:9.1f}" if np.isfinite(x) else "        –"
 
@@ -106,6 +163,7 @@ def main() -> None:
     parser.add_argument("--previous", default=DEFAULT_PREVIOUS, help="git revision to compare with ('' = none)")
     parser.add_argument("--calibrate", action="store_true", help="a fresh default calibration, not the stored one")
     parser.add_argument("--profile", action="store_true", help="cProfile of the current kernels at K = 1001")
+    parser.add_argument("--no-compile", action="store_true", help="skip the first-call (compile) measurement")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     extra = ["--calibrate"] if args.calibrate else []
@@ -134,6 +192,8 @@ def main() -> None:
                           if part == "kernel" and n == 1001 else "")
                 print(f"{mode + ' ' + part + ' K=' + str(n):34s} {_ms(cur[0])} {_ms(cur[1])} {_ms(prev[0])} "
                       f"{_ms(prev[1])} {ratio:8.1f}x {cur[1] / pass_med:12.1f}x  {target}")
+    if not args.no_compile:
+        compile_cost()
     if args.profile:
         table = cases(args.calibrate)
         for mode in MODES:
