@@ -19,6 +19,7 @@ from exotendon.redistribution import (
     SEED_FLEXORS_ABSORB,
     SEED_NO_FLEXOR_DEMAND,
     KneeBalance,
+    bounded_seed,
     mdc,
     mdc_window_mean,
     redistribute_seed,
@@ -558,3 +559,50 @@ def test_boundary_path_equals_exact_enumeration(monoarticular):
     scale = np.sum((np.abs(c) + np.abs(d))[moved], axis=-1)
     assert np.all(res(fast[0][moved]) <= 1e-12 * scale + np.maximum(res(exact), 0.0))
     assert np.all((fast[0] >= lo) & (fast[0] <= hi))
+
+
+def test_compiled_seed_rule_is_the_same_in_every_layout():
+    """bounded_seed (compiled, one sample at a time) gives, on strided muscles-first views of a
+    (K, N, M) block with a broadcast baseline, exactly what it gives sample by sample."""
+    rng = np.random.default_rng(5)
+    base, q, h = _random_bounded_case(rng, (7, 9))
+    base = base[:1]  # one baseline, broadcast over the 7 rows
+    m_j = rng.uniform(-60.0, 200.0, (7, 9))
+    new, short, t, extra, branch = bounded_seed(np.moveaxis(base, -1, 0), m_j, np.moveaxis(q, -1, 0),
+                                                np.moveaxis(h, -1, 0), FLEXOR_MASK)
+    assert new.shape == (4, 7, 9) and short.shape == branch.shape == (7, 9)
+    for k, n in [(0, 0), (3, 4), (6, 8), (5, 1)]:
+        one = bounded_seed(base[0, n][:, None], m_j[k, n][None], q[k, n][:, None], h[k, n][:, None], FLEXOR_MASK)
+        np.testing.assert_array_equal(new[:, k, n], one[0][:, 0])
+        assert (short[k, n], t[k, n], extra[k, n], branch[k, n]) == (one[1][0], one[2][0], one[3][0], one[4][0])
+
+
+def test_negative_spring_moment_without_active_flexion_shares_by_capacity():
+    # the flexors at their passive moment (no active flexion, T = 0): −M_J is shared in
+    # proportion to their capacity H − Q (40 : 20), each capped at a = 1
+    base = np.array([5.0, 2.0, -5.0, -15.0])
+    q = np.array([5.0, 2.0, 0.0, 0.0])
+    h = np.array([45.0, 22.0, -20.0, -30.0])
+    r = redistribute_seed(base, np.array(-30.0), max_isometric_force=F_MAX, moment_range=(q, h))
+    np.testing.assert_allclose(r.muscle_moments, [25.0, 12.0, -5.0, -15.0], rtol=0, atol=1e-12)
+    assert r.branch == SEED_NO_FLEXOR_DEMAND and r.shortfall == 0.0
+    # beyond both caps (60 N·m) the rest is the (positive: flexion missing) shortfall
+    r = redistribute_seed(base, np.array(-70.0), max_isometric_force=F_MAX, moment_range=(q, h))
+    np.testing.assert_allclose(r.muscle_moments, [45.0, 22.0, -5.0, -15.0], rtol=0, atol=1e-12)
+    assert r.shortfall == pytest.approx(10.0, abs=1e-12)
+
+
+def test_muscle_without_hip_or_knee_arm_stays_at_zero_activation():
+    # c_i = d_i = 0 (no moment arm): the compiled solvers must not divide by it; the muscle
+    # takes clip(0) = its lower bound and the others balance the moments
+    A = np.full(4, 1000.0)
+    arm = np.array([0.03, 0.0, -0.05, -0.02])
+    r = static_optimization(A, np.zeros(4), arm, np.array([15.0, -20.0]), lower=0.0, upper=1.0)
+    assert r.feasible.all()
+    np.testing.assert_array_equal(r.activation[:, 1], 0.0)
+    np.testing.assert_allclose(r.hip_moment, [15.0, -20.0], atol=1e-9)
+    knee = KneeBalance(np.array([0.0, 0.0, 0.0, -0.03]), np.array([-3.0, -6.0]))
+    r = static_optimization(A, np.zeros(4), arm, np.array([15.0, -20.0]), knee=knee)
+    assert r.feasible.all()
+    np.testing.assert_array_equal(r.activation[:, 1], 0.0)
+    np.testing.assert_allclose(r.knee_moment, [-3.0, -6.0], atol=1e-9)
