@@ -138,24 +138,6 @@ def _project_two(c, d, b1, b2, lo, hi):
     return _jit.project_two_rows(*_rows(c, d, b1, b2, lo, hi))
 
 
-def _newton_two(c, d, b1, b2, lo, hi):
-    """Active-set (semismooth) Newton on the dual of the two-equality QP.
-
-    Iterates a = clip(λ₁ c + λ₂ d, lo, hi), λ ← λ + H⁻¹ r, with r = b − (c·a, d·a) the equality
-    residual and H the Gram matrix G_F of the currently free muscles. Once the free set is the
-    optimal one, a single step solves the (then linear) equations exactly. Where G_F is rank
-    deficient (e.g. only monoarticular muscles free, so the knee residual cannot move), H is
-    regularized to G_F + μ G_all (μ = :data:`_NEWTON_REGULARIZATION`), a step that unclamps
-    the missing muscles. A sample counts as converged when the residual is within
-    :data:`_NEWTON_ACCEPT` × the equality tolerance (round-off: the exact landing step); then
-    a = clip(λ·C) holds by construction, i.e. the KKT conditions hold and a is *the* optimum
-    (strictly convex). Unconverged samples are returned with ``converged = False`` for the
-    exact enumeration. Compiled (:func:`exotendon._qp_jit.newton_two_rows`), at most
-    :data:`_NEWTON_ITERATIONS` steps per row.
-    """
-    return _jit.newton_two_rows(*_rows(c, d, b1, b2, lo, hi))
-
-
 def _enumerate_two(c, d, b1, b2, lo, hi):
     """Exact min ½|a|² s.t. c·a = b1, d·a = b2, lo ≤ a ≤ hi by active-set enumeration.
 
@@ -192,8 +174,11 @@ def _boundary_two(c, d, b1, b2, lo, hi):
 def _solve_two_equalities(c, d, b1, b2, lo, hi, *, newton=True, boundary_beyond=None):
     """Exact hip + knee QP: project the targets (hip priority), then Newton, then enumeration.
 
-    The Newton result is accepted only where it satisfies the KKT conditions (see
-    :func:`_newton_two`); every other sample is solved by the exact enumeration
+    The Newton result (a dual active-set Newton: a = clip(λ₁ c + λ₂ d), λ ← λ + G_F⁺ r with the
+    Gram matrix G_F of the free muscles, regularized by :data:`_NEWTON_REGULARIZATION` × G_all where
+    rank deficient, at most :data:`_NEWTON_ITERATIONS` steps) is accepted only where the residual
+    is round-off (:data:`_NEWTON_ACCEPT` × the equality tolerance), i.e. where it satisfies the KKT
+    conditions; every other sample is solved by the exact enumeration
     (:func:`_enumerate_two`). ``newton=False`` enumerates every sample (used by the tests).
     With ``boundary_beyond`` [N·m], a target projected by more than that (an unreachable one,
     whose projection lies on the zonotope's boundary and has no finite multiplier, so Newton

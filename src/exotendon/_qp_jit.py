@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["solve_one_rows", "project_two_rows", "boundary_two_rows", "newton_two_rows",
+__all__ = ["solve_one_rows", "project_two_rows", "boundary_two_rows",
            "enumerate_two_rows", "solve_two_rows", "qp_row", "qp_rows", "activation", "scratch"]
 
 #: Iterations of the dual active-set Newton of the hip + knee QP before the exact enumeration
@@ -34,9 +34,7 @@ NEWTON_REGULARIZATION = 0.1
 #: Newton results are accepted at 1e-12 (not 1e-10) of the moment scale, i.e. only after the
 #: step that solves the final free set exactly (round-off level), never a near miss.
 NEWTON_ACCEPT = 1e-2
-
-
-
+#: Compilation options of every function here: cached on disk, NumPy's floating-point error model.
 _J = dict(cache=True, error_model="numpy")
 
 # rows of the scratch ``w`` (_NW, 2M) float; ``iw`` (4, M) int holds order, state, flip, parallel
@@ -353,8 +351,10 @@ def boundary_two_rows(c, d, b1, b2, lo, hi):
 
 @njit(**_J)
 def _newton(w, m, b1, b2):
-    """The dual active-set Newton (``_qp._newton_two``) of the loaded row; writes w[_A];
-    returns (converged, λ₁, λ₂)."""
+    """The dual active-set Newton of the loaded row (``_qp._solve_two_equalities``): a =
+    clip(λ₁ c + λ₂ d), λ ← λ + H⁺ r with H the Gram matrix of the free muscles (+ μ G_all where
+    rank deficient); converged when the residual is round-off. Writes w[_A]; returns
+    (converged, λ₁, λ₂)."""
     eq_tol, _ = _tolerances(w, m, b1, b2)
     eq_tol *= NEWTON_ACCEPT
     g11a = 0.0
@@ -400,22 +400,6 @@ def _newton(w, m, b1, b2):
     for i in range(m):
         w[_A, i] = _clip(l1 * w[_C, i] + l2 * w[_D, i], w[_LO, i], w[_HI, i])
     return converged, l1, l2
-
-
-@njit(**_J)
-def newton_two_rows(c, d, b1, b2, lo, hi):
-    """(a, λ, converged) of every row (targets already projected)."""
-    s, m = c.shape
-    a = np.empty((s, m))
-    lam = np.empty((s, 2))
-    conv = np.empty(s, dtype=np.bool_)
-    w, _ = scratch(m)
-    for r in range(s):
-        _load(w, m, r, c, d, lo, hi)
-        conv[r], lam[r, 0], lam[r, 1] = _newton(w, m, b1[r], b2[r])
-        for i in range(m):
-            a[r, i] = w[_A, i]
-    return a, lam, conv
 
 
 @njit(**_J)
@@ -593,7 +577,7 @@ def qp_row(active, passive, arm, knee_arm, r, s, target, knee_target, knee, tole
 
 @njit(inline="always", **_J)
 def activation(w, i):
-    """Activation of muscle ``i`` left by :func:`qp_row` in its scratch ``w``."""
+    """Activation of muscle ``i`` left by :func:`qp_row` in ``w``."""
     return w[_A, i]
 
 
