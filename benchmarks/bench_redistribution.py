@@ -60,6 +60,10 @@ def cases() -> dict:
         force = active * (1e-2 * target[..., None]) + passive
         return np.sum(arm * force, axis=-1)
 
+    # the compiled solvers (numba): compile / load them before any timing
+    static_optimization(active[:2], passive[:2], arm[:2], target[0, :2], knee=KneeBalance(knee_arm[:2], knee_target[0, :2]))
+    static_optimization(active[:2], passive[:2], arm[:2], target[0, :2])
+    redistribute_seed(baseline, spring[:1], max_isometric_force=f_max, moment_range=(low, high))
     return {
         "NumPy pass (Σ arm (A a + P), (K, N, M))": numpy_pass,
         "static_optimization, hip (1 equality)": lambda: static_optimization(active, passive, arm, target),
