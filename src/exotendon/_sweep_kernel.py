@@ -68,6 +68,10 @@ SEED_PLAIN_ITERATIONS = 1
 SEED_FLOOR_BISECTIONS = 48
 #: Seed mode: a stiffness row has converged when no force changes by more than this [N].
 SEED_FORCE_TOLERANCE = 1e-2
+#: Stiffness × muscle × sample cells per block of the NumPy passes over the fiber state (2¹⁴:
+#: about 130 kB per temporary, so a pass's temporaries stay in cache; blocks of rows, not a
+#: loop over samples, and the values do not depend on it).
+BLOCK_CELLS = 2 ** 14
 
 
 
@@ -372,14 +376,17 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     low_moment = np.ascontiguousarray(arm * floor)  # J-independent (M, N)
     fi, ei = np.flatnonzero(flexors), np.flatnonzero(~flexors)
     m_j = np.ascontiguousarray(m_j, dtype=float)
+    block = max(1, BLOCK_CELLS // model.lmt.size)  # stiffness rows per NumPy block
     for iterations in range(1, SEED_MAX_ITERATIONS + 1):
         # the bounded rule and the new forces, compiled, one pass over the rows (issue 13)
         _jit.seed_step(rows, m_j, model.base_moment, model.base_force, arm, low_moment, high, fi, ei, UNMET,
                        force, moment, shortfall, branch, change)
         if rows.size == 0:
             break
-        with np.errstate(all="ignore"):
-            _, hi_new, a = force_range(lin, model, force[rows])
+        with np.errstate(all="ignore"):  # blocks of rows that stay in cache (same values)
+            parts = [force_range(lin, model, force[rows[i:i + block]]) for i in range(0, rows.size, block)]
+        hi_new = np.concatenate([p[1] for p in parts])
+        a = np.concatenate([p[2] for p in parts])
         # the a = 1 force depends on the periodic fiber velocity, whose plain iteration diverges:
         # after SEED_PLAIN_ITERATIONS plain steps it is only lowered (monotone), so the iteration
         # settles at or below every later a = 1 force (the a = 0 force is pointwise: passive_floor)
