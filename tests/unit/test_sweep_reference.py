@@ -11,6 +11,9 @@ The largest differences found against the reference NetCDF of the whole 1001-sti
 (every variable) are 0 in seed and static-optimization modes, and 5e-8 W (metabolic power) in
 knee-balanced mode, where the unreachable targets are now solved exactly on the zonotope
 boundary (residual 1e-15 N·m) instead of by the enumeration (which met them to 1e-9 N·m).
+The compiled kernels that followed (numba: ``exotendon._qp_jit``, ``exotendon._sweep_jit``)
+reproduce main dee100a's NetCDF bit for bit in seed and static-optimization modes, and to
+4e-9 N (``mtu_force``, relative 1e-12) in knee-balanced mode.
 """
 
 from __future__ import annotations
