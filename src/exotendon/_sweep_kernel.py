@@ -16,12 +16,13 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from . import _sweep_jit as _jit
 from . import geometry as _geometry
 from . import muscle as _muscle
 from .curves import get_curve_set
 from .errors import ParameterError
 from .numerics import periodic_derivative
-from .redistribution import KneeBalance, bounded_seed, static_optimization
+from .redistribution import UNMET
 
 __all__ = [
     "ACTIVATION_TOLERANCE",
@@ -67,6 +68,10 @@ SEED_PLAIN_ITERATIONS = 1
 SEED_FLOOR_BISECTIONS = 48
 #: Seed mode: a stiffness row has converged when no force changes by more than this [N].
 SEED_FORCE_TOLERANCE = 1e-2
+#: Stiffness × muscle × sample cells per block of the NumPy passes over the fiber state (2¹⁴:
+#: about 130 kB per temporary, so a pass's temporaries stay in cache; blocks of rows, not a
+#: loop over samples, and the values do not depend on it).
+BLOCK_CELLS = 2 ** 14
 
 
 
@@ -349,9 +354,7 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     force is solved once (:func:`passive_floor`); the a = 1 force is only lowered after
     :data:`SEED_PLAIN_ITERATIONS` plain steps.
     """
-    base = np.moveaxis(model.base_moment, -2, -1)  # (N, M)
     k, n = m_j.shape
-    fmax = np.asarray(model.arrays.max_isometric_force, dtype=float)
     arm = model.arm_hip
     flexors = model.roles.flexor_mask
     force = np.broadcast_to(model.base_force, (k,) + model.base_force.shape).copy()
@@ -363,7 +366,6 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
             _, high0, _ = force_range(lin, model, model.base_force[None])
         model.cache["seed"] = (lin, floor, high0)
     lin, floor, high0 = model.cache["seed"]
-    low = np.broadcast_to(floor, force.shape)
     high = np.broadcast_to(high0, force.shape).copy()
     rows = np.flatnonzero(np.any(m_j != 0.0, axis=-1))
     moment = np.broadcast_to(model.base_moment, force.shape).copy()
@@ -371,23 +373,20 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     branch = np.zeros((k, n), dtype=np.int8)
     change = np.zeros(k)
     iterations = 0
-    base_first = np.broadcast_to(model.base_moment[:, None, :], (base.shape[1], 1, n))  # (M, 1, N)
-    low_moment_first = np.moveaxis(arm * floor, 0, 0)[:, None, :]  # J-independent (M, 1, N)
+    low_moment = np.ascontiguousarray(arm * floor)  # J-independent (M, N)
+    fi, ei = np.flatnonzero(flexors), np.flatnonzero(~flexors)
+    m_j = np.ascontiguousarray(m_j, dtype=float)
+    block = max(1, BLOCK_CELLS // model.lmt.size)  # stiffness rows per NumPy block
     for iterations in range(1, SEED_MAX_ITERATIONS + 1):
-        # the bounded rule on muscles-first views of the rows (kernel entry: no checks, no copies)
-        new_first, short_rows, _, _, branch_rows = bounded_seed(
-            base_first, m_j[rows], np.broadcast_to(low_moment_first, (base.shape[1], rows.size, n)),
-            np.moveaxis(arm * high[rows], 1, 0), flexors)
-        new_moment = np.moveaxis(new_first, 0, 1)  # (R, M, N)
-        # F = M_new / arm, written relative to the calibration so that J = 0 is exact
-        new_force = model.base_force + (new_moment - model.base_moment) / arm
-        change[rows] = np.max(np.abs(new_force - force[rows]), axis=(-2, -1))
-        force[rows], moment[rows] = new_force, new_moment
-        shortfall[rows], branch[rows] = short_rows, branch_rows
+        # the bounded rule and the new forces, compiled, one pass over the rows (issue 13)
+        _jit.seed_step(rows, m_j, model.base_moment, model.base_force, arm, low_moment, high, fi, ei, UNMET,
+                       force, moment, shortfall, branch, change)
         if rows.size == 0:
             break
-        with np.errstate(all="ignore"):
-            _, hi_new, a = force_range(lin, model, force[rows])
+        with np.errstate(all="ignore"):  # blocks of rows that stay in cache (same values)
+            parts = [force_range(lin, model, force[rows[i:i + block]]) for i in range(0, rows.size, block)]
+        hi_new = np.concatenate([p[1] for p in parts])
+        a = np.concatenate([p[2] for p in parts])
         # the a = 1 force depends on the periodic fiber velocity, whose plain iteration diverges:
         # after SEED_PLAIN_ITERATIONS plain steps it is only lowered (monotone), so the iteration
         # settles at or below every later a = 1 force (the a = 0 force is pointwise: passive_floor)
@@ -490,13 +489,23 @@ def static_optimization_kernel(
 
     lower = np.zeros((n_rows, n_m))
     upper = np.ones((n_rows, n_m))
+    if knee_rows is None:  # the compiled steps take one signature: zero knee arms, not None
+        knee_rows, knee_target = np.zeros_like(arm_rows), np.zeros(n)
+    knee_target = np.ascontiguousarray(knee_target, dtype=float)
+    force = np.empty((n_rows, n_m))
+    activation = np.empty((n_rows, n_m))
+    feasible = np.empty(n_rows, dtype=bool)
+    shortfall = np.empty(n_rows)
+    pinned = np.zeros(n_rows, dtype=bool)
+    pin_a = np.full((n_rows, n_m), np.nan)  # linearization of a pinned muscle (else NaN)
+    pin_p = np.full((n_rows, n_m), np.nan)
+    target = np.ascontiguousarray(target)
 
-    def solve(rows: np.ndarray, active: np.ndarray, passive: np.ndarray):
-        s = sample[rows]
-        knee = None if knee_rows is None else KneeBalance(knee_rows[s], knee_target[s])
-        res = static_optimization(active, passive, arm_rows[s], target[rows], knee=knee,
-                                  lower=lower[rows], upper=upper[rows], tolerance=BALANCE_TOLERANCE)
-        return res, active * res.activation + passive
+    def solve(rows: np.ndarray, keep: np.ndarray, active: np.ndarray, passive: np.ndarray, relaxation: float):
+        # compiled: relax the linearization, solve each row's QP, write its forces (issue 13)
+        _jit.relax_and_solve(rows, keep, active, passive, relaxation, coef_a, coef_p, pinned, pin_a, pin_p,
+                             sample, arm_rows, target, lower, upper, knee_rows, knee_target, knee_balance,
+                             BALANCE_TOLERANCE, force, activation, feasible, shortfall)
 
     rigid = _muscle.rigid_force_coefficients(
         model.lmt, model.vmt, model.arrays, curves=model.curves, pennation=model.pennation
@@ -504,11 +513,8 @@ def static_optimization_kernel(
     coef_a = np.ascontiguousarray(np.asarray(rigid.active).T)[sample]  # (S, M)
     coef_p = np.ascontiguousarray(np.asarray(rigid.passive).T)[sample]
     rows = np.arange(n_rows)
-    res, force = solve(rows, coef_a, coef_p)
+    solve(rows, np.ones(n_rows, dtype=bool), coef_a, coef_p, 0.0)
     report("redistribution", 1.0)
-    activation = np.array(res.activation)
-    feasible = np.array(res.feasible)
-    shortfall = np.array(res.shortfall)
     residual = np.zeros(n_rows)
     iterations = 0
     if model.tendon == "compliant":
@@ -516,24 +522,17 @@ def static_optimization_kernel(
             model.lmt, model.vmt, model.arrays, curves=model.curves, pennation=model.pennation
         )
         best = np.full(n_rows, np.inf)  # smallest residual of each row so far
-        last_gain = np.zeros(n_rows, dtype=int)  # iteration of its last improvement
-        pinned = np.zeros(n_rows, dtype=bool)
-        pin_a = np.full((n_rows, n_m), np.nan)  # linearization of a pinned muscle (else NaN)
-        pin_p = np.full((n_rows, n_m), np.nan)
+        last_gain = np.zeros(n_rows, dtype=np.int64)  # iteration of its last improvement
         with np.errstate(all="ignore"):
             for iterations in range(1, max_iterations + 1):
                 active, passive = q.coefficients(force[rows], sample[rows])
-                r = np.max(np.abs(force[rows] - (active * activation[rows] + passive)), axis=-1)
-                residual[rows] = r
                 # no progress for STALL_WINDOW iterations (e.g. a fiber at luo2022's passive
                 # step, l̃ = 1, where no exact fixed point exists): stop that row
-                gained = r < best[rows] * (1.0 - STALL_FRACTION)
-                best[rows] = np.where(gained, r, best[rows])
-                last_gain[rows] = np.where(gained, iterations, last_gain[rows])
-                stalled = iterations - last_gain[rows] >= STALL_WINDOW
+                r, stalled, pin_now = _jit.consistency_check(
+                    rows, force, activation, active, passive, residual, best, last_gain, pinned, iterations,
+                    float(tolerance), STALL_FRACTION, STALL_WINDOW)
                 # a row stalled on luo2022's passive step: pin the offending fiber just below
                 # l̃ = 1 (the consistent state inside the jump) and iterate the others on
-                pin_now = stalled & (r > tolerance) & ~pinned[rows]
                 if pin_now.any():
                     ok_rows = pin_step(q, rows[pin_now], force, activation, active[pin_now], passive[pin_now],
                                        sample, (lower, upper, pin_a, pin_p))
@@ -546,20 +545,11 @@ def static_optimization_kernel(
                     break
                 # the inverse dynamics at the final forces is the last share of the stage
                 report("fiber state", 0.9 * iterations / max_iterations)
-                rows = rows[keep]
                 # under-relaxed update of the linearization (the plain update oscillates
-                # between the extensors with a factor ≈ −0.9 on the default calibration)
-                coef_a[rows] += RELAXATION * (active[keep] - coef_a[rows])
-                coef_p[rows] += RELAXATION * (passive[keep] - coef_p[rows])
-                held = rows[pinned[rows]]  # the pinned muscles keep their linearization
-                if held.size:
-                    coef_a[held] = np.where(np.isfinite(pin_a[held]), pin_a[held], coef_a[held])
-                    coef_p[held] = np.where(np.isfinite(pin_p[held]), pin_p[held], coef_p[held])
-                res, f_rows = solve(rows, coef_a[rows], coef_p[rows])
-                force[rows] = f_rows
-                activation[rows] = res.activation
-                feasible[rows] = res.feasible
-                shortfall[rows] = res.shortfall
+                # between the extensors with a factor ≈ −0.9 on the default calibration); the
+                # pinned muscles keep theirs
+                solve(rows, keep, active, passive, RELAXATION)
+                rows = rows[keep]
     force, activation, feasible, shortfall, residual = (
         x[source] for x in (force, activation, feasible, shortfall, residual)
     )
