@@ -36,6 +36,7 @@ from ..emg import (EMD_DEFAULT, EMD_MAX, EMD_MIN, SHAPE_FACTOR_MAX, SHAPE_FACTOR
 from ..errors import ExotendonError, ParameterError
 from ..anatomical_model import anatomical_model
 from ..geometry import HipGeometry, PathGeometry
+from .kernel import FixedInputs, delayed_activation, forward_fixed
 from .no_emg import has_emg, so_test_activations
 from .objective import W_EFFORT, W_EMG, W_KNEE, W_REG, emg_disagreement, knee_share_error, regularization
 from .settings import (
@@ -191,6 +192,7 @@ class Problem:
     emg_weight: Any = None  # (M,) weight of each muscle in the EMG term (1 with EMG, else 0)
     knee_target: Any = None  # (N,) measured knee moment [N·m/kg] (None: not known)
     biarticular: Any = None  # (M,) bool: crosses the knee
+    fixed: Any = None  # kernel.FixedInputs: unknown-independent arrays (path geometry), else None
 
     @property
     def n_shape(self) -> int:
@@ -254,6 +256,9 @@ class Problem:
         reference = delay_envelopes(process_envelopes(np.asarray(test.values, dtype=float)), EMD_DEFAULT,
                                     float(gait.stride_time))
         knee = getattr(gait, "knee_moment", None)
+        fixed = FixedInputs.build(np.asarray(gait.hip_angle, dtype=float), np.asarray(gait.knee_angle, dtype=float),
+                                  np.asarray(gait.hip_velocity, dtype=float), np.asarray(gait.knee_velocity, dtype=float),
+                                  geometry, arrays, emg, float(gait.stride_time), settings.test_curves == "emg")
         return cls(
             gait=gait,
             settings=settings,
@@ -279,6 +284,7 @@ class Problem:
             emg_weight=measured.astype(float),
             knee_target=None if knee is None else np.asarray(knee, dtype=float),
             biarticular=np.asarray(muscles_h.crosses_knee, dtype=bool),
+            fixed=fixed,
         )
 
 
@@ -332,6 +338,9 @@ def step_h_activation(problem: Problem, delay: np.ndarray, gain: np.ndarray,
     per-muscle shape factors ``shape`` (P, M) (:func:`exotendon.emg.shape_factor_map`).
     """
     if problem.settings.test_curves == "emg":
+        if problem.fixed is not None and shape is not None:  # the stored spectrum (kernel.py)
+            e = delayed_activation(problem.fixed, problem.emg.shape[-1], delay, shape)
+            return offset[..., None] + (1.0 - offset[..., None]) * gain[..., None] * e
         # a Fourier phase shift: smooth in d, so the L-BFGS-B polish can move the delays
         e = spectral_delay(problem.emg, np.asarray(delay, float), float(problem.gait.stride_time))
         if shape is not None:
@@ -351,6 +360,9 @@ _CHAIN = EmgSettings(dynamics="first_order")
 def step_h_forward(problem: Problem, x: np.ndarray) -> dict[str, np.ndarray]:
     """Model hip moment and MTU forces of a population ``x`` (S, P) of step-H unknowns."""
     u = unpack(problem, x)
+    if problem.fixed is not None and problem.settings.pennation == "none":  # precomputed (kernel.py)
+        a = step_h_activation(problem, u["delay"], u["gain"], u["offset"], u["shape"])
+        return {**forward_fixed(problem, u, a), "activation": a, "unknowns": u}
     geom = problem.geometry
     lmt = geometry_module.mtu_length(problem.hip, problem.knee, geom, beta=u["beta0"])
     arms = geometry_module.moment_arms(problem.hip, problem.knee, geom, beta=u["beta0"])
