@@ -1,6 +1,6 @@
 """Wall time of the two-step calibration on the built-in default cycle (prints; no assertions).
 
-Target: < 10 s for the default (improved) calibration on 2 cores.  The optimizer settings are
+Target: <= 1.5 s for the default (improved) calibration on 2 cores (issue 13 item 3).  The optimizer settings are
 the deterministic defaults of ``exotendon.calibration`` (``DE_POPSIZE``, ``DE_MAXITER``,
 ``DE_TOL``): the same seed gives the same parameters, so the timing measures a fixed amount
 of work (one warm-up run for imports and caches, then ``REPEATS`` timed runs; best and median
@@ -10,7 +10,11 @@ Ratio (measured in the same run): one vectorized evaluation of the step-H object
 DE population (``problem.optimal_scales``, what ``differential_evolution(vectorized=True)``
 calls) against the same population evaluated member by member (the per-member loop a
 non-vectorized objective would run); and the calibration's wall time against one such
-vectorized population pass (how many passes a calibration costs).
+vectorized population pass (how many passes a calibration costs).  Before/after, in the same
+run: step H (the differential evolution and its polish) and one population pass with the
+precomputed unknown-independent inputs (``Problem.fixed``, calibration/kernel.py) against the
+same with ``fixed=None`` (the generic path, which recomputes the geometry and re-transforms the
+EMG for every candidate); both give the same parameters (printed).
 
 Run: /work/venv/bin/python benchmarks/bench_calibrate.py [--repeats 3] [--variant paper]
 """
@@ -18,6 +22,7 @@ Run: /work/venv/bin/python benchmarks/bench_calibrate.py [--repeats 3] [--varian
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import time
@@ -30,11 +35,14 @@ from exotendon import calibration as C
 from exotendon.calibration import problem as CP
 
 
-def population_pass(gait, variant: str, repeats: int) -> tuple[float, float, int]:
+def population_pass(gait, variant: str, repeats: int, generic: bool = False) -> tuple[float, float, int]:
     """Best time [s] of one vectorized objective pass over a DE population, of the per-member
-    loop over the same population, and the population size."""
+    loop over the same population, and the population size (``generic``: without the
+    precomputed inputs)."""
     settings, _, _ = CP.resolve_model(gait, C.CalibrationSettings(variant=variant))
     problem = CP.Problem.build(gait, settings)
+    if generic:
+        problem = dataclasses.replace(problem, fixed=None)
     keep = [i for i in range(problem.bounds.shape[0]) if i not in problem.scale_rows]
     b = problem.bounds[keep]
     size = C.DE_POPSIZE * len(keep)
@@ -51,10 +59,33 @@ def population_pass(gait, variant: str, repeats: int) -> tuple[float, float, int
     return min(vec), min(loop), size
 
 
+def step_h_before_after(gait, variant: str) -> None:
+    """Step H with and without the precomputed inputs (one run each, same seed)."""
+    settings, _, _ = CP.resolve_model(gait, C.CalibrationSettings(variant=variant))
+    problem = CP.Problem.build(gait, settings)
+    if problem.fixed is None:
+        print("  (no precomputed inputs for this geometry: lever-arm angles are calibrated)")
+        return
+    times, xs = {}, {}
+    for label, p in (("generic", dataclasses.replace(problem, fixed=None)), ("precomputed", problem)):
+        t0 = time.perf_counter()
+        xs[label] = CP.solve_step_h(p)
+        times[label] = time.perf_counter() - t0
+    vec_g, _, _ = population_pass(gait, variant, 3, generic=True)
+    vec, _, size = population_pass(gait, variant, 3)
+    diff = float(np.max(np.abs(xs["generic"] - xs["precomputed"])))
+    print(f"  before/after (same run): step H generic {times['generic']:.2f} s -> precomputed "
+          f"{times['precomputed']:.2f} s, ratio {times['generic'] / times['precomputed']:.2f}x; one pass "
+          f"({size} members) {vec_g * 1e3:.1f} -> {vec * 1e3:.1f} ms, ratio {vec_g / vec:.2f}x; "
+          f"max |Δ parameters| {diff:.1e}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--variant", choices=C.VARIANTS, action="append")
+    parser.add_argument("--no-before-after", dest="before_after", action="store_false",
+                        help="skip the step-H run without the precomputed inputs (slow)")
     args = parser.parse_args()
     variants = args.variant or ["improved", "paper"]
     gait = load_gait()
@@ -79,6 +110,8 @@ def main() -> None:
         print(f"  one population pass ({size} members): vectorized {vec * 1e3:.1f} ms, per-member loop "
               f"{loop * 1e3:.1f} ms, ratio loop/vectorized {loop / vec:.1f}x; calibration = "
               f"{min(times) / vec:.0f} vectorized passes")
+        if args.before_after:
+            step_h_before_after(gait, variant)
 
 
 if __name__ == "__main__":

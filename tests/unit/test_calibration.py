@@ -150,6 +150,33 @@ def test_step_h_activation_stays_in_unit_interval(gait):
     assert a.min() >= 0.0 and a.max() <= 1.0 + 1e-15
 
 
+
+@pytest.mark.parametrize("test_curves", ["emg", "raw"])
+def test_precomputed_inputs_give_the_generic_forward_model(gait, test_curves):
+    # kernel.FixedInputs (paths, arms, EMG spectrum computed once) must not change the model:
+    # the same population through the generic path (fixed=None: geometry and FFT per
+    # candidate) agrees to rounding, and so does the objective
+    problem = CP.Problem.build(gait, C.CalibrationSettings(test_curves=test_curves))
+    assert problem.fixed is not None and problem.n_beta == 0
+    generic = dataclasses.replace(problem, fixed=None)
+    box = problem.bounds
+    x = box[:, :1] + np.random.default_rng(4).random((box.shape[0], 40)) * (box[:, 1:] - box[:, :1])
+    fast, slow = CP.step_h_forward(problem, x), CP.step_h_forward(generic, x)
+    for key in ("model", "force", "activation", "muscle_moment", "knee_moment", "mtu_length",
+                "mtu_velocity", "fiber_stretch"):
+        assert np.shape(fast[key]) == np.shape(slow[key]), key
+        scale = max(float(np.max(np.abs(slow[key]))), 1.0)
+        assert np.max(np.abs(fast[key] - slow[key])) <= 1e-12 * scale, key
+    z = np.delete(x, problem.scale_rows, axis=0)
+    a, b = CP.optimal_scales(problem, z), CP.optimal_scales(generic, z)
+    for key in ("m", "n", "rmse", "penalty"):
+        np.testing.assert_allclose(a[key], b[key], rtol=1e-12, atol=1e-15)
+
+
+def test_lever_arm_geometry_has_no_precomputed_inputs(gait):
+    # the paper's lever-arm angles are unknowns: nothing geometric can be precomputed
+    assert CP.Problem.build(gait, C.CalibrationSettings(variant="paper")).fixed is None
+
 # ---- determinism ---------------------------------------------------------------------------
 def test_same_seed_gives_identical_parameters(gait, paper_cal):
     again = C.calibrate(gait, QUICK, variant="paper", seed=3)
