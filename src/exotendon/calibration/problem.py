@@ -405,6 +405,13 @@ def with_scales(problem: Problem, z: np.ndarray, m: np.ndarray, n: np.ndarray) -
     return np.concatenate([z[:nb], m[None], n[None], z[nb:]], axis=0)
 
 
+#: Values per (member, muscle, sample) block of :func:`optimal_scales`: 2¹⁵ doubles (256 KiB per
+#: temporary, within a core's L2 cache). On the default calibration (4 muscles × 100 samples,
+#: 336 members) 5 blocks of 67-68 members cut the CPU time of step H by about 20 % against one
+#: block (benchmarks/bench_calibrate.py); the parameters are bit-identical.
+CHUNK_ELEMENTS = 2**15
+
+
 def optimal_scales(problem: Problem, z: np.ndarray) -> dict[str, np.ndarray]:
     """Exact minimizer over m, n ∈ FORCE_SCALE_BOUNDS of the eq. (17) error, per member.
 
@@ -413,8 +420,16 @@ def optimal_scales(problem: Problem, z: np.ndarray) -> dict[str, np.ndarray]:
     its box-constrained minimum is either the unconstrained solution (if inside) or the exact
     1-D minimizer on one of the four edges; all five candidates are evaluated and the least
     feasible one is kept (vectorized over the population).
+
+    A large population is evaluated in blocks of about :data:`CHUNK_ELEMENTS` (member, muscle,
+    sample) values, so that the temporaries stay in the CPU cache; every member's numbers are
+    the same as in one call (nothing is reduced across members).
     """
     p = z.shape[1]
+    blocks = -(-p * problem.flexor.size * problem.target.size // CHUNK_ELEMENTS)  # ceil
+    if blocks > 1:  # equal blocks (no small remainder block)
+        parts = [optimal_scales(problem, part) for part in np.array_split(z, blocks, axis=1)]
+        return {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
     i_m, i_n = int(np.argmax(problem.flexor)), int(np.argmax(~problem.flexor))
     unit = with_scales(problem, z, problem.base_scale[i_m] * np.ones(p), problem.base_scale[i_n] * np.ones(p))
     # the forward model at m = base scale of the first flexor, n = of the first extensor; then
