@@ -96,12 +96,13 @@ def forward_fixed(problem: Any, u: dict[str, np.ndarray], activation: np.ndarray
     p = activation.shape[0]
     l0 = f.l0 * u["l0_factor"][..., None]  # (P, M, 1)
     ls = f.ls * u["slack_factor"][..., None]
-    lm = np.maximum(f.mtu_length - ls, MIN_FIBER_PROJECTION * l0)
+    slack = f.mtu_length - ls  # fiber projection (pennation "none": the fiber length)
+    lm = np.maximum(slack, MIN_FIBER_PROJECTION * l0)
     l_norm = lm / l0
     v_norm = -f.mtu_velocity / (f.vmax * l0)
     active = f.fmax * curves.active_force_length(l_norm) * curves.force_velocity(v_norm)
     passive = f.fmax * curves.passive_force_length(l_norm)
-    stretch = ((f.mtu_length - ls) / (l0 * f.cos_alpha0)).max(axis=-1)  # (P, M) [l0]
+    stretch = (slack / (l0 * f.cos_alpha0)).max(axis=-1)  # (P, M) [l0]
     rel = (u["scale"] / problem.base_scale)[..., None]
     force = rel * (active * activation + passive)
     shape = (p,) + f.mtu_length.shape
