@@ -11,10 +11,12 @@ DE population (``problem.optimal_scales``, what ``differential_evolution(vectori
 calls) against the same population evaluated member by member (the per-member loop a
 non-vectorized objective would run); and the calibration's wall time against one such
 vectorized population pass (how many passes a calibration costs).  Before/after, in the same
-run: step H (the differential evolution and its polish) and one population pass with the
-precomputed unknown-independent inputs (``Problem.fixed``, calibration/kernel.py) against the
-same with ``fixed=None`` (the generic path, which recomputes the geometry and re-transforms the
-EMG for every candidate); both give the same parameters (printed).
+run: step H (the differential evolution and its polish) with the precomputed unknown-independent
+inputs (``Problem.fixed``, calibration/kernel.py) and the population in cache-sized blocks
+(``problem.CHUNK_ELEMENTS``) against the previous path (``fixed=None``: the geometry and the EMG
+transform recomputed for every candidate, the whole population in one block); both give the same
+parameters (the difference is printed).  Wall and CPU time (``time.process_time``) are printed:
+on shared cores the CPU time is the steadier figure.
 
 Run: /work/venv/bin/python benchmarks/bench_calibrate.py [--repeats 3] [--variant paper]
 """
@@ -66,18 +68,21 @@ def step_h_before_after(gait, variant: str) -> None:
     if problem.fixed is None:
         print("  (no precomputed inputs for this geometry: lever-arm angles are calibrated)")
         return
-    times, xs = {}, {}
-    for label, p in (("generic", dataclasses.replace(problem, fixed=None)), ("precomputed", problem)):
-        t0 = time.perf_counter()
-        xs[label] = CP.solve_step_h(p)
-        times[label] = time.perf_counter() - t0
-    vec_g, _, _ = population_pass(gait, variant, 3, generic=True)
-    vec, _, size = population_pass(gait, variant, 3)
-    diff = float(np.max(np.abs(xs["generic"] - xs["precomputed"])))
-    print(f"  before/after (same run): step H generic {times['generic']:.2f} s -> precomputed "
-          f"{times['precomputed']:.2f} s, ratio {times['generic'] / times['precomputed']:.2f}x; one pass "
-          f"({size} members) {vec_g * 1e3:.1f} -> {vec * 1e3:.1f} ms, ratio {vec_g / vec:.2f}x; "
-          f"max |Δ parameters| {diff:.1e}")
+    times, cpu, xs = {}, {}, {}
+    chunk = CP.CHUNK_ELEMENTS
+    for label, p, block in (("before", dataclasses.replace(problem, fixed=None), 2**62), ("after", problem, chunk)):
+        CP.CHUNK_ELEMENTS = block  # "before": the whole population in one block, as before
+        try:
+            t0, c0 = time.perf_counter(), time.process_time()
+            xs[label] = CP.solve_step_h(p)
+            times[label], cpu[label] = time.perf_counter() - t0, time.process_time() - c0
+        finally:
+            CP.CHUNK_ELEMENTS = chunk
+    diff = float(np.max(np.abs(xs["before"] - xs["after"])))
+    print(f"  step H before (generic path, one block) / after (precomputed inputs, cache-sized blocks), "
+          f"same run: wall {times['before']:.2f} -> {times['after']:.2f} s, ratio "
+          f"{times['before'] / times['after']:.2f}x; CPU {cpu['before']:.2f} -> {cpu['after']:.2f} s, ratio "
+          f"{cpu['before'] / cpu['after']:.2f}x; max |Δ parameters| {diff:.1e}")
 
 
 def main() -> None:
@@ -94,15 +99,16 @@ def main() -> None:
           f"{C.STEP_I_ZOOMS + 1} passes")
     for variant in variants:
         C.calibrate(gait, variant=variant, seed=0)  # warm-up
-        times = []
+        times, cpu = [], []
         for _ in range(args.repeats):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             cal = C.calibrate(gait, variant=variant, seed=0)
             times.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
         m = cal.metrics
         print(
             f"calibrate(load_gait(), variant={variant!r}, seed=0): best {min(times):.2f} s, "
-            f"median {statistics.median(times):.2f} s over {args.repeats} runs "
+            f"median {statistics.median(times):.2f} s over {args.repeats} runs (CPU best {min(cpu):.2f} s) "
             f"(joint r² {m.joint_pearson_r2:.3f}, RMSE {m.joint_rmse:.3f} N·m/kg, "
             f"{m.n_unknowns_h} step-H unknowns)"
         )
