@@ -85,8 +85,8 @@ def test_five_seed_joint_r2_spread_and_activations(five_seeds):
         _assert_unit_interval(c)
 
 
-@pytest.mark.xfail(strict=True, reason="the metabolic energy at J = 0 spreads about 8 % over 5 seeds "
-                   "(78–85 J): a flat valley of the fit (docs/calibration.md)")
 def test_five_seed_energy_spread(five_seeds):
+    # the pattern-search polish walks the flat valley between the extensor scale and the
+    # hamstrings' gain (calibration/kernel.py; was 8 % with the DE and L-BFGS-B alone)
     _, _, energy = five_seeds
     assert (energy.max() - energy.min()) / energy.mean() <= 0.05

@@ -29,7 +29,8 @@ import numpy as np
 from .. import geometry as geometry_module
 from ..muscle import MIN_FIBER_PROJECTION
 
-__all__ = ["FixedInputs", "forward_fixed", "delayed_activation"]
+__all__ = ["FixedInputs", "forward_fixed", "delayed_activation", "pattern_search", "PATTERN_SWEEPS", "PATTERN_STEP",
+           "PATTERN_MIN_STEP", "PATTERN_OFFSETS"]
 
 
 @dataclass(frozen=True)
@@ -111,3 +112,71 @@ def forward_fixed(problem: Any, u: dict[str, np.ndarray], activation: np.ndarray
     return {"model": model, "force": force, "muscle_moment": moment, "knee_moment": f.knee_arm * force,
             "mtu_length": np.broadcast_to(f.mtu_length, shape), "mtu_velocity": np.broadcast_to(f.mtu_velocity, shape),
             "fiber_stretch": stretch}
+
+
+#: Pattern-search polish of step H (:func:`pattern_search`): at most this many sweeps; the
+#: first step is PATTERN_STEP × the bound width of each unknown, halved whenever no coordinate
+#: move improves, down to PATTERN_MIN_STEP × the width. Our choices (default cycle, 5 seeds:
+#: DE 150 generations + 200 sweeps reach a lower objective than DE 400 alone, docs/calibration.md).
+PATTERN_SWEEPS = 200
+PATTERN_STEP = 0.02
+PATTERN_MIN_STEP = 1e-5
+#: Trial moves per unknown and sweep, in units of the current step.
+PATTERN_OFFSETS = (-1.0, -0.75, -0.5, -0.25, 0.25, 0.5, 0.75, 1.0)
+
+
+def pattern_search(objective, z: np.ndarray, bounds: np.ndarray, sweeps: int = PATTERN_SWEEPS) -> tuple[np.ndarray, float, int]:
+    """Vectorized coordinate pattern search from ``z`` within ``bounds`` (S, 2).
+
+    Each sweep evaluates, in one call of ``objective`` (S, P) -> (P,), every unknown moved alone
+    by each of :data:`PATTERN_OFFSETS` × its step (clipped to the box).  All improving moves are
+    taken together if that improves, else the single best one; with no improving move the steps
+    are halved.  Derivative-free and monotone (the returned value is never above the start), so
+    it works where a gradient polish stops: the step-H objective has a jump (the paper's passive
+    force-length curve steps at l̃ = 1) and kinks (the clip of the delayed envelope, the knee band,
+    the m/n box).  Deterministic.
+
+    Returns
+    -------
+    (z, value, sweeps used)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> f = lambda z: np.abs(z[0] - 0.3) + (z[1] + 0.2) ** 2      # a kink at z0 = 0.3
+    >>> z, value, _ = pattern_search(f, np.array([0.9, 0.5]), np.array([[0.0, 1.0], [-1.0, 1.0]]))
+    >>> np.round(z, 4).tolist(), value < 1e-4
+    ([0.3, -0.2], True)
+    """
+    lo, hi = bounds[:, 0], bounds[:, 1]
+    width = hi - lo
+    z = np.clip(np.asarray(z, dtype=float), lo, hi)
+    value = float(objective(z[:, None])[0])
+    step = PATTERN_STEP * width
+    offsets = np.asarray(PATTERN_OFFSETS)
+    s, k = z.size, offsets.size
+    rows = np.repeat(np.arange(s), k)
+    cols = np.arange(s * k)
+    used = 0
+    while used < sweeps and np.any(step > PATTERN_MIN_STEP * width):
+        used += 1
+        trial = np.repeat(z[:, None], s * k, axis=1)
+        trial[rows, cols] = np.clip(z[rows] + np.tile(offsets, s) * step[rows], lo[rows], hi[rows])
+        f = np.asarray(objective(trial), dtype=float).reshape(s, k)
+        f = np.where(np.isfinite(f), f, np.inf)
+        best = f.argmin(axis=1)
+        gain = value - f[np.arange(s), best]
+        better = gain > 0.0
+        if not better.any():
+            step = 0.5 * step
+            continue
+        together = z.copy()
+        idx = np.flatnonzero(better)
+        together[idx] = trial[idx, idx * k + best[idx]]
+        f_together = float(objective(together[:, None])[0])
+        i = int(np.argmax(gain))
+        if f_together < value - gain[i]:
+            z, value = together, f_together
+        else:
+            z, value = trial[:, i * k + best[i]].copy(), float(f[i, best[i]])
+    return z, value, used

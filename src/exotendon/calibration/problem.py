@@ -36,7 +36,7 @@ from ..emg import (EMD_DEFAULT, EMD_MAX, EMD_MIN, SHAPE_FACTOR_MAX, SHAPE_FACTOR
 from ..errors import ExotendonError, ParameterError
 from ..anatomical_model import anatomical_model
 from ..geometry import HipGeometry, PathGeometry
-from .kernel import FixedInputs, delayed_activation, forward_fixed
+from .kernel import FixedInputs, delayed_activation, forward_fixed, pattern_search
 from .no_emg import has_emg, so_test_activations
 from .objective import W_EFFORT, W_EMG, W_KNEE, W_REG, emg_disagreement, knee_share_error, regularization
 from .settings import (
@@ -549,6 +549,9 @@ def solve_step_h(problem: Problem, report: ProgressReporter | None = None) -> np
     z = np.clip(polished.x, bounds[:, 0], bounds[:, 1])
     if not float(objective(z[:, None])[0]) <= float(objective(z0[:, None])[0]):
         z = z0
+    # L-BFGS-B stops at the objective's jumps and kinks; a derivative-free, vectorized pattern
+    # search then walks the flat valley (kernel.py; issue 11's 5-seed energy spread)
+    z, _, _ = pattern_search(objective, z, bounds)
     if report is not None:
         report(polish_stage, 1.0)
     sc = optimal_scales(problem, z[:, None])

@@ -128,11 +128,12 @@ STEP_I_ZOOMS = 2
 #: Differential-evolution settings (scipy's names; deterministic for a seed).  popsize is per
 #: searched unknown (m and n are solved exactly, so 12 × 15 = 180 members for the improved
 #: variant); tol is kept tiny so that maxiter is the budget (tol = 1e-3 stopped every seed early
-#: in one local optimum on rajagopal2016).  Tuned on the default cycle: 12 × 400 reaches the same
-#: step-H RMSE to ±0.0001 N·m/kg over 5 seeds in ≈ 6 s on 2 shared cores
-#: (benchmarks/bench_calibrate.py; target < 10 s).
+#: in one local optimum on rajagopal2016).  Tuned on the default cycle: 12 × 150 generations,
+#: then the L-BFGS-B and pattern-search polishes (calibration/kernel.py), reach a lower step-H
+#: objective than 12 × 400 generations alone on each of 5 seeds, and the metabolic energy at
+#: J = 0 spreads 1.6 % instead of 8 % (docs/calibration.md; benchmarks/bench_calibrate.py).
 DE_POPSIZE = 12
-DE_MAXITER = 400
+DE_MAXITER = 150
 DE_TOL = 1e-7
 DE_MUTATION = (0.5, 1.0)
 DE_RECOMBINATION = 0.9
