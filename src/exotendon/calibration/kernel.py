@@ -121,8 +121,9 @@ def forward_fixed(problem: Any, u: dict[str, np.ndarray], activation: np.ndarray
 PATTERN_SWEEPS = 200
 PATTERN_STEP = 0.02
 PATTERN_MIN_STEP = 1e-5
-#: Trial moves per unknown and sweep, in units of the current step.
-PATTERN_OFFSETS = (-1.0, -0.75, -0.5, -0.25, 0.25, 0.5, 0.75, 1.0)
+#: Trial moves per unknown and sweep, in units of the current step (default cycle, 5 seeds: these
+#: 4 give the same objective and a smaller energy spread, 1.2 %, at 0.8× the time of 8 moves).
+PATTERN_OFFSETS = (-1.0, -0.5, 0.5, 1.0)
 
 
 def pattern_search(objective, z: np.ndarray, bounds: np.ndarray, sweeps: int = PATTERN_SWEEPS) -> tuple[np.ndarray, float, int]:

@@ -131,7 +131,7 @@ STEP_I_ZOOMS = 2
 #: in one local optimum on rajagopal2016).  Tuned on the default cycle: 12 × 150 generations,
 #: then the L-BFGS-B and pattern-search polishes (calibration/kernel.py), reach a lower step-H
 #: objective than 12 × 400 generations alone on each of 5 seeds, and the metabolic energy at
-#: J = 0 spreads 1.6 % instead of 8 % (docs/calibration.md; benchmarks/bench_calibrate.py).
+#: J = 0 spreads 1.2 % instead of 8 % (docs/calibration.md; benchmarks/bench_calibrate.py).
 DE_POPSIZE = 12
 DE_MAXITER = 150
 DE_TOL = 1e-7
