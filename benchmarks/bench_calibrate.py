@@ -15,7 +15,9 @@ run: step H (the differential evolution and its polish) with the precomputed unk
 inputs (``Problem.fixed``, calibration/kernel.py) and the population in cache-sized blocks
 (``problem.CHUNK_ELEMENTS``) against the previous path (``fixed=None``: the geometry and the EMG
 transform recomputed for every candidate, the whole population in one block); both give the same
-parameters (the difference is printed).  Wall and CPU time (``time.process_time``) are printed:
+parameters (the difference is printed).  And the whole default calibration with the previous
+settings (DE 400 generations, no pattern search, the generic path, one block: what main ran
+before issue 13 item 3) against the current one.  Wall and CPU time (``time.process_time``) are printed:
 on shared cores the CPU time is the steadier figure.
 
 Run: /work/venv/bin/python benchmarks/bench_calibrate.py [--repeats 3] [--variant paper]
@@ -85,6 +87,24 @@ def step_h_before_after(gait, variant: str) -> None:
           f"{cpu['before'] / cpu['after']:.2f}x; max |Δ parameters| {diff:.1e}")
 
 
+def previous_calibration(gait) -> tuple[float, float, object]:
+    """Wall and CPU time [s] of the default calibration as it was before issue 13 item 3 (the
+    same objective; DE 400 generations, no pattern search, no precomputed inputs, one block),
+    and its result."""
+    from exotendon.calibration import kernel as K
+
+    saved = (CP.pattern_search, CP.CHUNK_ELEMENTS, K.FixedInputs.__dict__["build"])
+    CP.pattern_search = lambda objective, z, bounds: (z, float("nan"), 0)
+    CP.CHUNK_ELEMENTS = 2**62
+    K.FixedInputs.build = classmethod(lambda cls, *args, **kwargs: None)
+    try:
+        t0, c0 = time.perf_counter(), time.process_time()
+        cal = C.calibrate(gait, C.CalibrationSettings(maxiter=400), seed=0)
+        return time.perf_counter() - t0, time.process_time() - c0, cal
+    finally:
+        CP.pattern_search, CP.CHUNK_ELEMENTS, K.FixedInputs.build = saved
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
@@ -118,6 +138,13 @@ def main() -> None:
               f"{min(times) / vec:.0f} vectorized passes")
         if args.before_after:
             step_h_before_after(gait, variant)
+            if variant == "improved":
+                wall, cpu_prev, prev = previous_calibration(gait)
+                pm = prev.metrics
+                print(f"  previous settings (DE 400, no pattern search, generic path), same run: wall "
+                      f"{wall:.2f} s, CPU {cpu_prev:.2f} s; ratio previous/now wall {wall / min(times):.2f}x, CPU "
+                      f"{cpu_prev / min(cpu):.2f}x (its joint R² {pm.joint_r2:.4f}, energy at J = 0 "
+                      f"{pm.metabolic_energy:.1f} J; now {m.joint_r2:.4f}, {m.metabolic_energy:.1f} J)")
 
 
 if __name__ == "__main__":
