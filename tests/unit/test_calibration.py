@@ -552,3 +552,21 @@ def test_extra_terms_vanish_for_a_knee_target_equal_to_the_biarticular_moment(ga
     assert terms["knee"][0] == pytest.approx(0.0, abs=1e-12)
     off = CP.extra_terms(dataclasses.replace(p, knee_target=-knee / m[0]), CP.step_h_forward(p, unit), m, n)
     assert off["knee"][0] > 0.0
+
+
+def test_pattern_search_is_monotone_and_crosses_a_jump():
+    # a jump (like the paper's passive curve at l̃ = 1) and a kink stop a gradient polish; the
+    # pattern search must still reach the minimizer and never return a worse point
+    from exotendon.calibration.kernel import pattern_search
+
+    def f(z):
+        z = np.asarray(z, dtype=float)
+        return np.abs(z[0] - 0.3) + (z[1] - 0.6) ** 2 + 0.05 * (z[1] > 0.5) + (z[2] + 0.25) ** 2
+
+    box = np.array([[0.0, 1.0], [0.0, 1.0], [-1.0, 1.0]])
+    start = np.array([0.9, 0.1, 0.8])
+    z, value, sweeps = pattern_search(f, start, box)
+    assert value <= float(f(start[:, None])[0])
+    assert value == pytest.approx(float(f(z[:, None])[0]), abs=0.0)
+    np.testing.assert_allclose(z, [0.3, 0.5, -0.25], atol=1e-3)  # at the jump's lower side
+    assert 0 < sweeps <= 200 and np.all((z >= box[:, 0]) & (z <= box[:, 1]))
