@@ -50,11 +50,16 @@ class FixedInputs:
     cos_alpha0: np.ndarray  # (M, 1) cos of the pennation angle at l0 (the fiber-stretch bound)
 
     @classmethod
-    def build(cls, hip, knee, hip_velocity, knee_velocity, geometry, arrays, emg, stride_time,
-              spectral: bool) -> "FixedInputs | None":
-        """The fixed inputs, or None when the geometry has lever-arm unknowns."""
+    def build(cls, gait, geometry, arrays, emg: np.ndarray, spectral: bool) -> "FixedInputs | None":
+        """The fixed inputs of ``gait`` (angles, velocities, stride time) with ``geometry`` and the
+        muscles' ``arrays``; ``emg`` (M, N) is the test activation (its spectrum is stored if
+        ``spectral``).  None when the geometry has lever-arm unknowns."""
         if geometry.n_beta:
             return None
+        hip, knee = np.asarray(gait.hip_angle, dtype=float), np.asarray(gait.knee_angle, dtype=float)
+        hip_velocity = np.asarray(gait.hip_velocity, dtype=float)
+        knee_velocity = np.asarray(gait.knee_velocity, dtype=float)
+        stride_time = float(gait.stride_time)
         none = np.zeros((1, 0))
         lmt = geometry_module.mtu_length(hip, knee, geometry, beta=none)[0]
         arms = geometry_module.moment_arms(hip, knee, geometry, beta=none)

@@ -256,9 +256,7 @@ class Problem:
         reference = delay_envelopes(process_envelopes(np.asarray(test.values, dtype=float)), EMD_DEFAULT,
                                     float(gait.stride_time))
         knee = getattr(gait, "knee_moment", None)
-        fixed = FixedInputs.build(np.asarray(gait.hip_angle, dtype=float), np.asarray(gait.knee_angle, dtype=float),
-                                  np.asarray(gait.hip_velocity, dtype=float), np.asarray(gait.knee_velocity, dtype=float),
-                                  geometry, arrays, emg, float(gait.stride_time), settings.test_curves == "emg")
+        fixed = FixedInputs.build(gait, geometry, arrays, emg, settings.test_curves == "emg")
         return cls(
             gait=gait,
             settings=settings,
