@@ -150,6 +150,33 @@ def test_step_h_activation_stays_in_unit_interval(gait):
     assert a.min() >= 0.0 and a.max() <= 1.0 + 1e-15
 
 
+
+@pytest.mark.parametrize("test_curves", ["emg", "raw"])
+def test_precomputed_inputs_give_the_generic_forward_model(gait, test_curves):
+    # kernel.FixedInputs (paths, arms, EMG spectrum computed once) must not change the model:
+    # the same population through the generic path (fixed=None: geometry and FFT per
+    # candidate) agrees to rounding, and so does the objective
+    problem = CP.Problem.build(gait, C.CalibrationSettings(test_curves=test_curves))
+    assert problem.fixed is not None and problem.n_beta == 0
+    generic = dataclasses.replace(problem, fixed=None)
+    box = problem.bounds
+    x = box[:, :1] + np.random.default_rng(4).random((box.shape[0], 40)) * (box[:, 1:] - box[:, :1])
+    fast, slow = CP.step_h_forward(problem, x), CP.step_h_forward(generic, x)
+    for key in ("model", "force", "activation", "muscle_moment", "knee_moment", "mtu_length",
+                "mtu_velocity", "fiber_stretch"):
+        assert np.shape(fast[key]) == np.shape(slow[key]), key
+        scale = max(float(np.max(np.abs(slow[key]))), 1.0)
+        assert np.max(np.abs(fast[key] - slow[key])) <= 1e-12 * scale, key
+    z = np.delete(x, problem.scale_rows, axis=0)
+    a, b = CP.optimal_scales(problem, z), CP.optimal_scales(generic, z)
+    for key in ("m", "n", "rmse", "penalty"):
+        np.testing.assert_allclose(a[key], b[key], rtol=1e-12, atol=1e-15)
+
+
+def test_lever_arm_geometry_has_no_precomputed_inputs(gait):
+    # the paper's lever-arm angles are unknowns: nothing geometric can be precomputed
+    assert CP.Problem.build(gait, C.CalibrationSettings(variant="paper")).fixed is None
+
 # ---- determinism ---------------------------------------------------------------------------
 def test_same_seed_gives_identical_parameters(gait, paper_cal):
     again = C.calibrate(gait, QUICK, variant="paper", seed=3)
@@ -525,3 +552,21 @@ def test_extra_terms_vanish_for_a_knee_target_equal_to_the_biarticular_moment(ga
     assert terms["knee"][0] == pytest.approx(0.0, abs=1e-12)
     off = CP.extra_terms(dataclasses.replace(p, knee_target=-knee / m[0]), CP.step_h_forward(p, unit), m, n)
     assert off["knee"][0] > 0.0
+
+
+def test_pattern_search_is_monotone_and_crosses_a_jump():
+    # a jump (like the paper's passive curve at l̃ = 1) and a kink stop a gradient polish; the
+    # pattern search must still reach the minimizer and never return a worse point
+    from exotendon.calibration.kernel import pattern_search
+
+    def f(z):
+        z = np.asarray(z, dtype=float)
+        return np.abs(z[0] - 0.3) + (z[1] - 0.6) ** 2 + 0.05 * (z[1] > 0.5) + (z[2] + 0.25) ** 2
+
+    box = np.array([[0.0, 1.0], [0.0, 1.0], [-1.0, 1.0]])
+    start = np.array([0.9, 0.1, 0.8])
+    z, value, sweeps = pattern_search(f, start, box)
+    assert value <= float(f(start[:, None])[0])
+    assert value == pytest.approx(float(f(z[:, None])[0]), abs=0.0)
+    np.testing.assert_allclose(z, [0.3, 0.5, -0.25], atol=1e-3)  # at the jump's lower side
+    assert 0 < sweeps <= 200 and np.all((z >= box[:, 0]) & (z <= box[:, 1]))

@@ -36,6 +36,7 @@ from ..emg import (EMD_DEFAULT, EMD_MAX, EMD_MIN, SHAPE_FACTOR_MAX, SHAPE_FACTOR
 from ..errors import ExotendonError, ParameterError
 from ..anatomical_model import anatomical_model
 from ..geometry import HipGeometry, PathGeometry
+from .kernel import FixedInputs, delayed_activation, forward_fixed, pattern_search
 from .no_emg import has_emg, so_test_activations
 from .objective import W_EFFORT, W_EMG, W_KNEE, W_REG, emg_disagreement, knee_share_error, regularization
 from .settings import (
@@ -191,6 +192,7 @@ class Problem:
     emg_weight: Any = None  # (M,) weight of each muscle in the EMG term (1 with EMG, else 0)
     knee_target: Any = None  # (N,) measured knee moment [N·m/kg] (None: not known)
     biarticular: Any = None  # (M,) bool: crosses the knee
+    fixed: Any = None  # kernel.FixedInputs: unknown-independent arrays (path geometry), else None
 
     @property
     def n_shape(self) -> int:
@@ -254,6 +256,7 @@ class Problem:
         reference = delay_envelopes(process_envelopes(np.asarray(test.values, dtype=float)), EMD_DEFAULT,
                                     float(gait.stride_time))
         knee = getattr(gait, "knee_moment", None)
+        fixed = FixedInputs.build(gait, geometry, arrays, emg, settings.test_curves == "emg")
         return cls(
             gait=gait,
             settings=settings,
@@ -279,6 +282,7 @@ class Problem:
             emg_weight=measured.astype(float),
             knee_target=None if knee is None else np.asarray(knee, dtype=float),
             biarticular=np.asarray(muscles_h.crosses_knee, dtype=bool),
+            fixed=fixed,
         )
 
 
@@ -332,6 +336,9 @@ def step_h_activation(problem: Problem, delay: np.ndarray, gain: np.ndarray,
     per-muscle shape factors ``shape`` (P, M) (:func:`exotendon.emg.shape_factor_map`).
     """
     if problem.settings.test_curves == "emg":
+        if problem.fixed is not None and shape is not None:  # the stored spectrum (kernel.py)
+            e = delayed_activation(problem.fixed, problem.emg.shape[-1], delay, shape)
+            return offset[..., None] + (1.0 - offset[..., None]) * gain[..., None] * e
         # a Fourier phase shift: smooth in d, so the L-BFGS-B polish can move the delays
         e = spectral_delay(problem.emg, np.asarray(delay, float), float(problem.gait.stride_time))
         if shape is not None:
@@ -351,6 +358,9 @@ _CHAIN = EmgSettings(dynamics="first_order")
 def step_h_forward(problem: Problem, x: np.ndarray) -> dict[str, np.ndarray]:
     """Model hip moment and MTU forces of a population ``x`` (S, P) of step-H unknowns."""
     u = unpack(problem, x)
+    if problem.fixed is not None and problem.settings.pennation == "none":  # precomputed (kernel.py)
+        a = step_h_activation(problem, u["delay"], u["gain"], u["offset"], u["shape"])
+        return {**forward_fixed(problem, u, a), "activation": a, "unknowns": u}
     geom = problem.geometry
     lmt = geometry_module.mtu_length(problem.hip, problem.knee, geom, beta=u["beta0"])
     arms = geometry_module.moment_arms(problem.hip, problem.knee, geom, beta=u["beta0"])
@@ -393,6 +403,13 @@ def with_scales(problem: Problem, z: np.ndarray, m: np.ndarray, n: np.ndarray) -
     return np.concatenate([z[:nb], m[None], n[None], z[nb:]], axis=0)
 
 
+#: Values per (member, muscle, sample) block of :func:`optimal_scales`: 2¹⁵ doubles (256 KiB per
+#: temporary, within a core's L2 cache). On the default calibration (4 muscles × 100 samples,
+#: 336 members) 5 blocks of 67-68 members cut the CPU time of step H by about 20 % against one
+#: block (benchmarks/bench_calibrate.py); the parameters are bit-identical.
+CHUNK_ELEMENTS = 2**15
+
+
 def optimal_scales(problem: Problem, z: np.ndarray) -> dict[str, np.ndarray]:
     """Exact minimizer over m, n ∈ FORCE_SCALE_BOUNDS of the eq. (17) error, per member.
 
@@ -401,8 +418,16 @@ def optimal_scales(problem: Problem, z: np.ndarray) -> dict[str, np.ndarray]:
     its box-constrained minimum is either the unconstrained solution (if inside) or the exact
     1-D minimizer on one of the four edges; all five candidates are evaluated and the least
     feasible one is kept (vectorized over the population).
+
+    A large population is evaluated in blocks of about :data:`CHUNK_ELEMENTS` (member, muscle,
+    sample) values, so that the temporaries stay in the CPU cache; every member's numbers are
+    the same as in one call (nothing is reduced across members).
     """
     p = z.shape[1]
+    blocks = -(-p * problem.flexor.size * problem.target.size // CHUNK_ELEMENTS)  # ceil
+    if blocks > 1:  # equal blocks (no small remainder block)
+        parts = [optimal_scales(problem, part) for part in np.array_split(z, blocks, axis=1)]
+        return {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
     i_m, i_n = int(np.argmax(problem.flexor)), int(np.argmax(~problem.flexor))
     unit = with_scales(problem, z, problem.base_scale[i_m] * np.ones(p), problem.base_scale[i_n] * np.ones(p))
     # the forward model at m = base scale of the first flexor, n = of the first extensor; then
@@ -522,6 +547,9 @@ def solve_step_h(problem: Problem, report: ProgressReporter | None = None) -> np
     z = np.clip(polished.x, bounds[:, 0], bounds[:, 1])
     if not float(objective(z[:, None])[0]) <= float(objective(z0[:, None])[0]):
         z = z0
+    # L-BFGS-B stops at the objective's jumps and kinks; a derivative-free, vectorized pattern
+    # search then walks the flat valley (kernel.py; issue 11's 5-seed energy spread)
+    z, _, _ = pattern_search(objective, z, bounds)
     if report is not None:
         report(polish_stage, 1.0)
     sc = optimal_scales(problem, z[:, None])
