@@ -248,8 +248,13 @@ def test_text_tables_match_results_nc(page, results):
                                atol=float(np.abs(sweep["target_hip_moment"]).max()) / 4e4)
     head, cells = _table(page, "table-energy")
     assert cells.shape == (1, 2 + len(muscles)) and cells[0, 0] == j
-    np.testing.assert_allclose(cells[0, 1], float(sweep["total_metabolic_energy"].sel(stiffness=j)), rtol=TABLE_RTOL)
-    np.testing.assert_allclose(cells[0, 2:], sweep["metabolic_energy"].sel(stiffness=j).values, rtol=TABLE_RTOL)
+    # the energy block is quantized over the whole grid (one scale per variable, payload.quantized)
+    energy_step = page.js("(v) => window.exotendonReport.data.energy[v].scale", "total_metabolic_energy")
+    _close_to_table(cells[0, 1:2], np.array([float(sweep["total_metabolic_energy"].sel(stiffness=j))]),
+                    float(energy_step), "energy table total")
+    muscle_step = page.js("(v) => window.exotendonReport.data.energy[v].scale", "metabolic_energy")
+    _close_to_table(cells[0, 2:], sweep["metabolic_energy"].sel(stiffness=j).values, float(muscle_step),
+                    "energy table per muscle")
     summary = page.page.locator("#selection-summary").text_content()
     assert f"{float(sweep['total_metabolic_energy'].sel(stiffness=j)):.4g} J" in summary
 
