@@ -23,7 +23,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _interleave import DEFAULT_PREVIOUS, load_line, run, serve, stats  # noqa: E402
-from bench_sweep import fixed_calibration  # noqa: E402
+from bench_sweep import bench_calibration  # noqa: E402
 
 STIFFNESS = np.arange(0.0, 501.0, 10.0)  # N·m/rad, 51 values
 MODES = ("seed", "static_optimization")
@@ -34,13 +34,7 @@ def cases(calibrate_fresh: bool = False) -> dict:
     from exotendon import muscle
     from exotendon.design import DEFAULT_ENGAGEMENT_ANGLE, design_map
 
-    if calibrate_fresh:
-        from exotendon.calibration import calibrate
-        from exotendon.gait import load_gait
-
-        cal = calibrate(load_gait())
-    else:
-        cal = fixed_calibration()
+    cal = bench_calibration(calibrate_fresh)
     model = kernel.sweep_model(cal)
     n = STIFFNESS.size * DEFAULT_ENGAGEMENT_ANGLE.size
     force = np.broadcast_to(model.base_force, (n,) + model.base_force.shape)

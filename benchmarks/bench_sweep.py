@@ -65,6 +65,16 @@ def fixed_calibration():
     return dataclasses.replace(cal, timeseries=stored)
 
 
+def bench_calibration(calibrate_fresh: bool = False):
+    """The benchmarks' calibration: the stored one, or (``--calibrate``) the default calibration."""
+    if not calibrate_fresh:
+        return fixed_calibration()
+    from exotendon.calibration import calibrate
+    from exotendon.gait import load_gait
+
+    return calibrate(load_gait())
+
+
 def cases(calibrate_fresh: bool = False) -> dict:
     """name → callable; the calibration and the sweep model are built here, once."""
     from exotendon import _sweep_kernel as kernel
@@ -72,13 +82,7 @@ def cases(calibrate_fresh: bool = False) -> dict:
     from exotendon.spring import LinearTorsionalSpring
     from exotendon.stiffness_sweep import sweep
 
-    if calibrate_fresh:
-        from exotendon.calibration import calibrate
-        from exotendon.gait import load_gait
-
-        cal = calibrate(load_gait())
-    else:
-        cal = fixed_calibration()
+    cal = bench_calibration(calibrate_fresh)
     model = kernel.sweep_model(cal)
     warm = np.asarray(LinearTorsionalSpring().moment(model.hip, np.array([0.0, 100.0])), dtype=float)
     kernel.seed_kernel(model, warm)  # compiled kernels: compile / load them before any timing

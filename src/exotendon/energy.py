@@ -290,7 +290,30 @@ def _clamped_total(heat_terms: dict[str, np.ndarray], shortening: str, work: np.
 
 
 @dataclass(frozen=True)
-class Umberger2010Metabolic:
+class _FibreTypeModel:
+    """The fields and the muscle mass that the Umberger 2010 and Bhargava 2004 models share
+    (mass from F_max, σ, ρ and l0; slow-twitch fractions per muscle; OpenSim's two safeguards)."""
+
+    specific_tension: float = quantity("Pa", 1e5, 1e6, "specific tension of the muscle mass", default=METABOLIC_SPECIFIC_TENSION,
+                                       source="Arnold et al. 2010 (the model's F_max); OpenSim's probes: 0.25 MPa")
+    density: float = quantity("kg/m³", 1000.0, 1100.0, "muscle density", default=_mc.MUSCLE_DENSITY,
+                              source="Mendez & Keys 1960")
+    slow_twitch: tuple = custom(_slow_twitch_pairs, "a mapping muscle -> fraction in [0, 1]",
+                                "slow-twitch fibre fraction per muscle (others 0.5)",
+                                default=tuple(sorted(SLOW_TWITCH_FRACTIONS.items())))
+    forbid_negative_total: bool = flag(True, "raise the shortening heat so no muscle's total is negative")
+    minimum_heat: bool = flag(True, "floor the heat rate at 1 W/kg (Umberger et al. 2003)")
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+    def muscle_mass(self, inputs: MetabolicInputs) -> np.ndarray:
+        """m = F_max / σ · ρ · l0 [kg], ``(..., M, 1)``."""
+        return _muscle_model_fields(self, inputs)[2]
+
+
+@dataclass(frozen=True)
+class Umberger2010Metabolic(_FibreTypeModel):
     """Umberger et al. (2003) with Umberger (2010), as OpenSim 4.6's ``Umberger2010MuscleMetabolicsProbe``.
 
     Per muscle of mass m = F_max / σ · ρ · l0 [kg], fast fraction f = 1 − r' (r' the slow-twitch
@@ -325,24 +348,8 @@ class Umberger2010Metabolic:
     """
 
     name: ClassVar[str] = "umberger2010"
-    specific_tension: float = quantity("Pa", 1e5, 1e6, "specific tension of the muscle mass", default=METABOLIC_SPECIFIC_TENSION,
-                                       source="Arnold et al. 2010 (the model's F_max); OpenSim's probes: 0.25 MPa")
-    density: float = quantity("kg/m³", 1000.0, 1100.0, "muscle density", default=_mc.MUSCLE_DENSITY,
-                              source="Mendez & Keys 1960")
-    slow_twitch: tuple = custom(_slow_twitch_pairs, "a mapping muscle -> fraction in [0, 1]",
-                                "slow-twitch fibre fraction per muscle (others 0.5)",
-                                default=tuple(sorted(SLOW_TWITCH_FRACTIONS.items())))
     recruitment: bool = flag(True, "Bhargava et al. 2004 fibre recruitment by excitation (OpenSim's default)")
     negative_work: bool = flag(True, "count negative fibre work, with α_L = 4 α_ST (Umberger 2010)")
-    forbid_negative_total: bool = flag(True, "raise the shortening heat so no muscle's total is negative")
-    minimum_heat: bool = flag(True, "floor the heat rate at 1 W/kg (Umberger et al. 2003)")
-
-    def __post_init__(self) -> None:
-        check_fields(self)
-
-    def muscle_mass(self, inputs: MetabolicInputs) -> np.ndarray:
-        """m = F_max / σ · ρ · l0 [kg], ``(..., M, 1)``."""
-        return _muscle_model_fields(self, inputs)[2]
 
     def power(self, inputs: MetabolicInputs) -> MetabolicPower:
         """Power [W] by term (see the class docstring)."""
@@ -381,7 +388,7 @@ class Umberger2010Metabolic:
 
 
 @dataclass(frozen=True)
-class Bhargava2004Metabolic:
+class Bhargava2004Metabolic(_FibreTypeModel):
     """Bhargava et al. (2004), as OpenSim 4.6's ``Bhargava2004MuscleMetabolicsProbe`` (its defaults).
 
     Per muscle of mass m = F_max / σ · ρ · l0 [kg], slow fraction r, recruited excitations
@@ -410,23 +417,7 @@ class Bhargava2004Metabolic:
     """
 
     name: ClassVar[str] = "bhargava2004"
-    specific_tension: float = quantity("Pa", 1e5, 1e6, "specific tension of the muscle mass", default=METABOLIC_SPECIFIC_TENSION,
-                                       source="Arnold et al. 2010 (the model's F_max); OpenSim's probes: 0.25 MPa")
-    density: float = quantity("kg/m³", 1000.0, 1100.0, "muscle density", default=_mc.MUSCLE_DENSITY,
-                              source="Mendez & Keys 1960")
-    slow_twitch: tuple = custom(_slow_twitch_pairs, "a mapping muscle -> fraction in [0, 1]",
-                                "slow-twitch fibre fraction per muscle (others 0.5)",
-                                default=tuple(sorted(SLOW_TWITCH_FRACTIONS.items())))
     negative_work: bool = flag(True, "count negative fibre work (OpenSim's default)")
-    forbid_negative_total: bool = flag(True, "raise the shortening heat so no muscle's total is negative")
-    minimum_heat: bool = flag(True, "floor the heat rate at 1 W/kg (Umberger et al. 2003)")
-
-    def __post_init__(self) -> None:
-        check_fields(self)
-
-    def muscle_mass(self, inputs: MetabolicInputs) -> np.ndarray:
-        """m = F_max / σ · ρ · l0 [kg], ``(..., M, 1)``."""
-        return _muscle_model_fields(self, inputs)[2]
 
     def power(self, inputs: MetabolicInputs) -> MetabolicPower:
         """Power [W] by term (see the class docstring)."""
