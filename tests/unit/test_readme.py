@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from exotendon.names import MUSCLES
+
 README = Path(__file__).resolve().parents[2] / "README.md"
 
 
@@ -124,4 +126,6 @@ def test_readme_quotes_the_default_study(default_study):
                    .replace("-", "−")):
         assert quoted in text, quoted
     assert _muscle_r2(m) in text, _muscle_r2(m)
+    emg = " / ".join(f"{m.emg_pearson_r2[k]:.2f}" for k in MUSCLES)  # issue 11: against the EMG envelope
+    assert f"**{emg}**" in text, emg
     assert np.isfinite(seed_opt.energy)
