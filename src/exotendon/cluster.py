@@ -123,7 +123,15 @@ def open_client(settings: ClusterSettings) -> Iterator[Any]:
         finally:
             client.close()
         return
-    with warnings.catch_warnings():
+    import dask
+
+    # The nanny starts each worker with glibc's MALLOC_TRIM_THRESHOLD_ = 64 KiB (distributed's
+    # default), so every large NumPy temporary goes back to the OS and is faulted in again: a
+    # default calibration took 7.1 s in such a worker against 3.2 s in this process (3.7 s
+    # without the variable; measured 2026-12-16). Our workers keep the rest of the environment.
+    environ = {k: v for k, v in dict(dask.config.get("distributed.nanny.pre-spawn-environ", {})).items()
+               if k != "MALLOC_TRIM_THRESHOLD_"}
+    with warnings.catch_warnings(), dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
         warnings.simplefilter("ignore")
         cluster = LocalCluster(n_workers=settings.local_workers(), threads_per_worker=settings.threads_per_worker,
                                processes=True, dashboard_address=None, silence_logs=logging.ERROR)
