@@ -163,13 +163,15 @@ def write_sweep_chunks(path: Path, chunks: Any, timeseries: "xr.Dataset | None" 
     """
     import netCDF4
     import numpy as np
+    import xarray as xr
 
     created = False
     for where, part in chunks:
         if not created:
             first = netcdf_ready(part)
             first.attrs = {}
-            first.to_netcdf(path, mode="w", engine="netcdf4", unlimited_dims=["stiffness"])
+            first.encoding["unlimited_dims"] = {"stiffness"}
+            to_netcdf4(first, path, mode="w")
             created = True
             continue
         with netCDF4.Dataset(path, "a") as nc:
@@ -180,8 +182,8 @@ def write_sweep_chunks(path: Path, chunks: Any, timeseries: "xr.Dataset | None" 
                                                                  else values)
     if not created:
         raise StudyFileError(f"{path}: the sweep has no stiffness; expected at least one chunk")
-    optimum = netcdf_ready(__import__("xarray").Dataset(chunks.finish()))
-    attrs = netcdf_ready(__import__("xarray").Dataset(attrs=chunks.attrs())).attrs
+    optimum = netcdf_ready(xr.Dataset(chunks.finish()))
+    attrs = netcdf_ready(xr.Dataset(attrs=chunks.attrs())).attrs
     attrs.update(extra_attrs or {})
     attrs.update(netcdf_format_attrs(RESULTS_FORMAT))
     with netCDF4.Dataset(path, "a") as nc:
@@ -191,7 +193,7 @@ def write_sweep_chunks(path: Path, chunks: Any, timeseries: "xr.Dataset | None" 
                 nc.variables[name].setncattr(key, value)
         nc.setncatts(attrs)
     if timeseries is not None:
-        netcdf_ready(timeseries).to_netcdf(path, mode="a", group=CALIBRATION_GROUP, engine="netcdf4")
+        to_netcdf4(netcdf_ready(timeseries), path, mode="a", group=CALIBRATION_GROUP)
     return Path(path)
 
 
