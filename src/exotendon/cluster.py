@@ -54,7 +54,7 @@ from ._fields import check_fields, custom, flag, integer
 from .errors import ExotendonError, ParameterError
 
 __all__ = ["ClusterSettings", "StoreMismatchError", "open_client", "run_blocks", "read_store", "DONE",
-           "FINGERPRINT_ATTR"]
+           "FINGERPRINT_ATTR", "ERROR_WIDTH", "error_text"]
 
 #: Name of the per-item completion flag in a store.
 DONE = "done"
@@ -63,6 +63,20 @@ DONE = "done"
 FINGERPRINT_ATTR = "run_fingerprint"
 
 Progress = Callable[[int, int], None]
+
+#: Width of the error text a store records for an item that failed (characters).
+ERROR_WIDTH = 200
+
+
+def error_text(exc: BaseException) -> str:
+    r"""The one-line record of a failed item: ``"Type: message"``, cut to :data:`ERROR_WIDTH`.
+
+    Examples
+    --------
+    >>> error_text(ValueError("no\n  solution"))
+    'ValueError: no solution'
+    """
+    return f"{type(exc).__name__}: {' '.join(str(exc).split())}"[:ERROR_WIDTH]
 
 
 class StoreMismatchError(ExotendonError):

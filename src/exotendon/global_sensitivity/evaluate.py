@@ -51,6 +51,7 @@ import numpy as np
 import xarray as xr
 
 from ..calibration import Calibration
+from ..cluster import ERROR_WIDTH, error_text
 from ..emg import delay_envelopes
 from ..errors import ParameterError
 from ..geometry import PathGeometry
@@ -75,8 +76,6 @@ _CACHE_SIZE = 256
 #: (id of the nominal dict, delay step) -> (that dict, kept alive so that its id is not reused;
 #: the re-evaluated calibration)
 _DELAYED: dict[tuple[int, int], tuple[Mapping[str, Any], Calibration]] = {}
-#: Width of the error text stored per sample.
-ERROR_WIDTH = 200
 
 
 def _scale_muscle(record: dict, key: str, factor: float) -> None:
@@ -213,7 +212,7 @@ def evaluate_rows(rows: Sequence[Sequence[float]], nominal: Mapping[str, Any], i
             cal = perturbed_calibration(nominal, inputs, values)
             m = energy_map(cal, grid, [_angle(inputs, values)], zoom=SENSITIVITY_ZOOM)
         except (ArithmeticError, ValueError, RuntimeError, ParameterError) as exc:
-            errors[s] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"[:ERROR_WIDTH]
+            errors[s] = error_text(exc)
             continue
         out["optimal_stiffness"][s] = m.optimum_stiffness[0]
         out["saving_at_optimum"][s] = m.optimum_saving_percent[0]

@@ -39,6 +39,7 @@ import xarray as xr
 
 from ..anatomical_model import anatomical_model
 from ..calibration import CalibrationSettings, ModelSettings, calibrate
+from ..cluster import ERROR_WIDTH, error_text
 from ..errors import ExotendonError
 from ..names import MUSCLES
 from .energy_map import energy_map
@@ -50,8 +51,6 @@ from .sources import GaitTemplate, rescale
 
 __all__ = ["SubjectSpec", "draw_subjects", "evaluate_subjects", "subject_template", "ERROR_WIDTH", "SCALARS"]
 
-#: Width of the stored error text.
-ERROR_WIDTH = 200
 #: Per-subject scalar results (besides the inputs and the map).
 SCALARS = ("optimal_stiffness", "saving_at_optimum", "energy_at_zero", "joint_r2", "calibration_time")
 
@@ -155,7 +154,7 @@ def evaluate_subjects(specs: Sequence[SubjectSpec], templates: Sequence[GaitTemp
             at_zero = energy_map(cal, grid, [0.0])
             full = energy_map(cal, grid, theta, optimum=False)
         except (ExotendonError, ArithmeticError, ValueError, RuntimeError) as exc:
-            errors[s] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"[:ERROR_WIDTH]
+            errors[s] = error_text(exc)
             continue
         scalars["optimal_stiffness"][s] = at_zero.optimum_stiffness[0]
         scalars["saving_at_optimum"][s] = at_zero.optimum_saving_percent[0]
