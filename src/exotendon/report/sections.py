@@ -21,7 +21,6 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional, Sequence
 
 import html
 
-from ..population.report import UNCERTAINTY_TITLE, uncertainty_section
 from .page import Section, html_table
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -79,6 +78,12 @@ def uncertainty_builder(sweep: Any, summary: Mapping[str, Any], timeseries: Any 
     >>> uncertainty_builder(None, {"uncertainty": {"population": {"subjects": 2, "evaluated": 2}}}).title
     'How sure is the answer? Sensitivity and population'
     """
+    if not summary.get("uncertainty"):
+        return None
+    # imported here: exotendon.population pulls in the calibration (0.6 s of import), which a report of a
+    # saved results.nc (``exotendon figures``) never needs
+    from ..population.report import UNCERTAINTY_TITLE, uncertainty_section
+
     body = uncertainty_section(summary.get("uncertainty"))
     if not body:
         return None
