@@ -15,17 +15,28 @@ skips them when the optional ``opensim`` package is not installed.
 The test process runs numpy's linear algebra on one thread (``OMP_NUM_THREADS=1`` unless
 already set; see below).
 
-Session fixtures shared by the test files (computed once per test session; the values are frozen
-or must be treated as read-only):
+Session fixtures shared by the test files (computed once per test session, and under pytest-xdist
+once for *all* workers: ``session_cache``, below; the values are frozen or must be treated as
+read-only):
 
 - ``default_gait``: ``load_gait()``, the built-in cycle.
 - ``default_calibration``: ``calibrate(load_gait())``, the default calibration (improved variant,
-  seed 0; the same as ``exotendon run`` without a configuration, ~5 s).
+  seed 0; the same as ``exotendon run`` without a configuration, ~4 s).
 - ``paper_anatomy_calibration``: ``calibrate(load_gait(), model=ModelSettings(anatomy="paper"))``,
-  the paper's lever-arm model (seed 0).
+  the paper's lever-arm model (improved variant, seed 0).
+- ``rajagopal2016_calibration``: ``calibrate(read_gait(shared_data / "rajagopal2016_walk"))``,
+  the default calibration of the rajagopal2016 cycle (needs ``shared_data``).
+- ``degroote2016_short_calibration``: ``calibrate(load_gait(), CalibrationSettings(maxiter=20),
+  model=ModelSettings(curves="degroote2016"))``, a short calibration with OpenSim's muscle
+  curves (the OpenSim forward and metabolics cross-checks), and ``degroote2016_short_states``:
+  its ``sweep(cal, [0.0, 30.0])``.
 - ``default_sweep``: ``sweep(default_calibration)``, the default seed-redistribution sweep
   (0…1000 N·m/rad in steps of 10).
 - ``default_sweep_static_optimization``: the same grid with ``redistribution="static_optimization"``.
+- ``session_cache``: :class:`tests.session_cache.SessionCache` of this run: ``session_cache.get(key,
+  compute)`` computes once per session for all xdist workers (the first worker to ask computes
+  under a file lock in the session's base temp folder, the others load its pickle; nothing
+  outlives the session). Test modules use it for their own expensive module fixtures.
 
 Doctests of a module that cannot pass yet can be excluded here with ``collect_ignore``
 (paths relative to this folder), e.g. ``collect_ignore = ["src/exotendon/cli.py"]``.
@@ -93,6 +104,14 @@ def _opensim_doctests_without_log_file(request: pytest.FixtureRequest) -> None:
 
 
 @pytest.fixture(scope="session")
+def session_cache(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory):
+    """``session_cache.get(key, compute)``: computed once per session, for all xdist workers."""
+    from tests.session_cache import SessionCache, session_folder
+
+    return SessionCache(session_folder(request.config, tmp_path_factory.getbasetemp()))
+
+
+@pytest.fixture(scope="session")
 def default_gait():
     """``load_gait()``: the built-in default cycle (read once per session)."""
     from exotendon.gait import load_gait
@@ -101,36 +120,71 @@ def default_gait():
 
 
 @pytest.fixture(scope="session")
-def default_calibration(default_gait):
+def default_calibration(session_cache, default_gait):
     """``calibrate(load_gait())``: the default calibration, computed once per session."""
     from exotendon.calibration import calibrate
 
-    return calibrate(default_gait)
+    return session_cache.get("calibration-default", lambda: calibrate(default_gait))
 
 
 @pytest.fixture(scope="session")
-def paper_anatomy_calibration(default_gait):
+def paper_anatomy_calibration(session_cache, default_gait):
     """``calibrate(load_gait(), model=ModelSettings(anatomy="paper"))``: the default calibration of
-    the paper's lever-arm model (seed 0), computed once per session."""
+    the paper's lever-arm model (improved variant, seed 0), computed once per session."""
     from exotendon.calibration import ModelSettings, calibrate
 
-    return calibrate(default_gait, model=ModelSettings(anatomy="paper"))
+    return session_cache.get("calibration-paper-anatomy",
+                             lambda: calibrate(default_gait, model=ModelSettings(anatomy="paper")))
 
 
 @pytest.fixture(scope="session")
-def default_sweep(default_calibration):
+def rajagopal2016_calibration(session_cache, shared_data):
+    """``calibrate(read_gait(shared_data / "rajagopal2016_walk"))``: the default calibration of the
+    rajagopal2016 cycle (improved variant, seed 0), computed once per session."""
+    from exotendon.calibration import calibrate
+    from exotendon.readers import read_gait
+
+    return session_cache.get("calibration-rajagopal2016",
+                             lambda: calibrate(read_gait(shared_data / "rajagopal2016_walk")))
+
+
+@pytest.fixture(scope="session")
+def degroote2016_short_calibration(session_cache):
+    """``calibrate(load_gait(), CalibrationSettings(maxiter=20), model=ModelSettings(curves="degroote2016"))``:
+    a short calibration with OpenSim's muscle curves (the OpenSim forward-simulation and
+    metabolics cross-checks compare OpenSim with exotendon on the same parameters, not the fit)."""
+    from exotendon.calibration import CalibrationSettings, ModelSettings, calibrate
+    from exotendon.gait import load_gait
+
+    return session_cache.get("calibration-degroote2016-maxiter20", lambda: calibrate(
+        load_gait(), CalibrationSettings(maxiter=20), model=ModelSettings(curves="degroote2016")))
+
+
+@pytest.fixture(scope="session")
+def degroote2016_short_states(session_cache, degroote2016_short_calibration):
+    """``sweep(degroote2016_short_calibration, [0.0, 30.0])``: its states at J = 0 and near the
+    default cycle's optimum (30 N·m/rad)."""
+    from exotendon.stiffness_sweep import sweep
+
+    return session_cache.get("sweep-degroote2016-maxiter20-0-30",
+                             lambda: sweep(degroote2016_short_calibration, [0.0, 30.0]))
+
+
+@pytest.fixture(scope="session")
+def default_sweep(session_cache, default_calibration):
     """``sweep(default_calibration)``: the default sweep (seed redistribution, 0:1000:10 N·m/rad)."""
     from exotendon.stiffness_sweep import sweep
 
-    return sweep(default_calibration)
+    return session_cache.get("sweep-default", lambda: sweep(default_calibration))
 
 
 @pytest.fixture(scope="session")
-def default_sweep_static_optimization(default_calibration):
+def default_sweep_static_optimization(session_cache, default_calibration):
     """``sweep(default_calibration, redistribution="static_optimization")`` (default grid)."""
     from exotendon.stiffness_sweep import sweep
 
-    return sweep(default_calibration, redistribution="static_optimization")
+    return session_cache.get("sweep-default-static-optimization",
+                             lambda: sweep(default_calibration, redistribution="static_optimization"))
 
 
 # ----------------------------------------------------------------------------- xdist scheduling

@@ -82,16 +82,15 @@ def default_study(default_calibration, default_sweep, default_sweep_static_optim
 
 
 @pytest.fixture(scope="module")
-def paper_model_study(default_gait):
+def paper_model_study(paper_anatomy_calibration):
     """The paper's model with the default settings (``anatomy="paper"``, the default before
-    issue 10), its sweep in both modes."""
-    from exotendon.calibration import calibrate
+    issue 10), its sweep in both modes. The calibration is the session's
+    ``paper_anatomy_calibration`` (root conftest.py: ``calibrate(load_gait(),
+    model=ModelSettings(anatomy="paper"))``)."""
     from exotendon.plots import optimum
     from exotendon.stiffness_sweep import sweep
 
-    from exotendon.calibration import ModelSettings
-
-    cal = calibrate(default_gait, model=ModelSettings(anatomy="paper"))
+    cal = paper_anatomy_calibration
     so = sweep(cal, redistribution="static_optimization")
     return (cal, optimum(sweep(cal)), optimum(so), float(so["total_metabolic_energy"].sel(stiffness=0.0)))
 

@@ -20,7 +20,6 @@ import numpy as np
 import pytest
 
 from exotendon.calibration import ACTIVATION_TOLERANCE, calibrate
-from exotendon.readers import read_gait
 
 TARGET_MUSCLES = ("rectus_femoris", "gluteus_maximus", "hamstrings")
 
@@ -39,8 +38,9 @@ def _assert_unit_interval(cal):
 
 
 @pytest.fixture(scope="module")
-def rajagopal(shared_data):
-    return calibrate(read_gait(shared_data / "rajagopal2016_walk"))
+def rajagopal(rajagopal2016_calibration):
+    # root conftest.py: calibrate(read_gait(shared_data / "rajagopal2016_walk")), once per session
+    return rajagopal2016_calibration
 
 
 def test_default_cycle_meets_the_joint_and_muscle_targets(default_calibration):

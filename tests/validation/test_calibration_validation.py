@@ -70,9 +70,12 @@ def improved(default_calibration):
 
 
 @pytest.fixture(scope="module")
-def improved_paper(default_gait):
-    # the paper's model with the improved variant (the default before issue 10)
-    return C.calibrate(default_gait, model=C.ModelSettings(anatomy="paper"), variant="improved", seed=0)
+def improved_paper(paper_anatomy_calibration):
+    # the paper's model with the improved variant (the default before issue 10): the session's
+    # calibrate(load_gait(), model=ModelSettings(anatomy="paper")) (root conftest.py; the
+    # defaults are the improved variant and seed 0)
+    assert (paper_anatomy_calibration.settings.variant, paper_anatomy_calibration.settings.seed) == ("improved", 0)
+    return paper_anatomy_calibration
 
 
 def test_improved_variant_reaches_the_paper_bar_on_the_default_cycle(improved, record_property):
@@ -126,10 +129,12 @@ def test_paper_variant_on_the_default_cycle_is_recorded(default_gait, improved, 
     assert improved.metrics.joint_rmse <= m.joint_rmse + 1e-9
 
 
-def test_rajagopal2016_cycle_is_calibrated_and_recorded(shared_data, record_property):
+def test_rajagopal2016_cycle_is_calibrated_and_recorded(shared_data, rajagopal2016_calibration, record_property):
     gait = read_gait(shared_data / "rajagopal2016_walk")
+    # "improved", seed 0 is the session's rajagopal2016_calibration (root conftest.py: the defaults)
+    assert (rajagopal2016_calibration.settings.variant, rajagopal2016_calibration.settings.seed) == ("improved", 0)
     for variant in ("improved", "paper"):
-        cal = C.calibrate(gait, variant=variant, seed=0)
+        cal = rajagopal2016_calibration if variant == "improved" else C.calibrate(gait, variant=variant, seed=0)
         _record(record_property, f"rajagopal2016.{variant}", cal)
         m = cal.metrics
         assert math.isfinite(m.joint_rmse) and 0.0 <= m.joint_pearson_r2 <= 1.0

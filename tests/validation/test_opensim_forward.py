@@ -19,11 +19,8 @@ import pytest
 
 osim = pytest.importorskip("opensim")
 
-from exotendon.calibration import CalibrationSettings, ModelSettings, calibrate  # noqa: E402
 from exotendon.cli import main  # noqa: E402
-from exotendon.gait import load_gait  # noqa: E402
 from exotendon.opensim import forward  # noqa: E402
-from exotendon.stiffness_sweep import sweep  # noqa: E402
 
 #: Near the default cycle's optimum J* (≈ 30 N·m/rad), where the seed rule unloads the flexors.
 STIFFNESS = 30.0
@@ -32,16 +29,20 @@ FEEDBACK_SHARE_BOUND = 0.10
 
 
 @pytest.fixture(scope="module")
-def calibration():
+def calibration(degroote2016_short_calibration):
     osim.Logger.removeFileSink()
     osim.Logger.setLevelString("error")
     # a short optimizer run: the check is OpenSim vs exotendon on the same parameters, not the fit
-    return calibrate(load_gait(), CalibrationSettings(maxiter=20), model=ModelSettings(curves="degroote2016"))
+    # (root conftest.py, once per session: calibrate(load_gait(), CalibrationSettings(maxiter=20),
+    # model=ModelSettings(curves="degroote2016")), also used by test_opensim_metabolics.py)
+    return degroote2016_short_calibration
 
 
 @pytest.fixture(scope="module")
-def states(calibration):
-    return sweep(calibration, [0.0, STIFFNESS])
+def states(degroote2016_short_states):
+    # root conftest.py: sweep(degroote2016_short_calibration, [0.0, 30.0])
+    assert STIFFNESS == 30.0 and degroote2016_short_states["stiffness"].values.tolist() == [0.0, STIFFNESS]
+    return degroote2016_short_states
 
 
 @pytest.fixture(scope="module")

@@ -94,15 +94,17 @@ def test_the_cycle_exercises_every_branch(comparison, model):
     assert bool(clamped.any())
 
 
-def test_probes_match_at_a_sweeps_states():
+def test_probes_match_at_a_sweeps_states(degroote2016_short_calibration, degroote2016_short_states):
     """The same on the states of a stiffness sweep (seed rule, J = 30 N·m/rad near J*, compliant
-    tendon), from a short calibration with OpenSim's curves, u = a as in the sweep's comparison."""
-    from exotendon.calibration import CalibrationSettings, ModelSettings, calibrate
-    from exotendon.opensim.metabolics import sweep_states
-    from exotendon.stiffness_sweep import sweep
+    tendon), from a short calibration with OpenSim's curves, u = a as in the sweep's comparison.
 
-    cal = calibrate(load_gait(), CalibrationSettings(maxiter=20), model=ModelSettings(curves="degroote2016"))
-    ds = sweep(cal, [0.0, 30.0])
+    The calibration and the sweep are the session's (root conftest.py, shared with
+    test_opensim_forward.py): ``calibrate(load_gait(), CalibrationSettings(maxiter=20),
+    model=ModelSettings(curves="degroote2016"))`` and its ``sweep(cal, [0.0, 30.0])``."""
+    from exotendon.opensim.metabolics import sweep_states
+
+    cal = degroote2016_short_calibration
+    ds = degroote2016_short_states
     states = sweep_states(ds, cal, 30.0)
     spec = oi.spec_from_calibration(cal)
     c = compare_metabolic_probes(spec, states, cal.muscles)

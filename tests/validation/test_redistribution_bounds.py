@@ -16,19 +16,12 @@ from exotendon.stiffness_sweep import DEFAULT_CONSISTENCY_TOLERANCE, sweep
 GRID = np.arange(0.0, 1001.0, 50.0)
 
 
-@pytest.fixture(scope="module")
-def rajagopal_calibration(shared_data):
-    from exotendon.calibration import calibrate
-    from exotendon.readers import read_gait
-
-    return calibrate(read_gait(shared_data / "rajagopal2016_walk"))
-
-
 @pytest.fixture(scope="module", params=["default", "rajagopal2016"])
 def calibration(request, default_calibration):
     if request.param == "default":
         return default_calibration
-    return request.getfixturevalue("rajagopal_calibration")
+    # root conftest.py: calibrate(read_gait(shared_data / "rajagopal2016_walk")), once per session
+    return request.getfixturevalue("rajagopal2016_calibration")
 
 
 def test_seed_sweep_0_to_1000_stays_in_bounds_with_flagged_shortfall(calibration):

@@ -1,0 +1,125 @@
+"""One computation per test session, shared by the pytest-xdist workers.
+
+The session fixtures of the root ``conftest.py`` (the default calibration, the paper-anatomy and
+rajagopal2016 calibrations, the default sweeps, ...) are needed by test modules that xdist
+sends to both workers. A plain session fixture is computed once *per worker*; through
+:class:`SessionCache` the first worker that asks computes the value and stores it (pickled) in
+the session's own temporary folder, under a file lock, and the other worker loads it instead of
+computing it again.
+
+- **Fresh in every run.** The folder is ``<base temp of the session>/exotendon-session-cache-<run
+  id>``: pytest makes a new base temp for every session (``pytest-<n>``, with the workers'
+  ``popen-gw<k>`` inside it) and xdist gives every run its own id, so nothing is ever read from
+  an earlier session; every value is computed from the code under test in the run that uses it.
+- **Without xdist** (``-n0``) the cache is a plain per-process dictionary: nothing is written.
+- **Read-only values.** As for any session fixture, a test must not modify what it gets.
+- **Exactly the computed value.** Pickling round-trips floats, arrays and Datasets bit for bit;
+  the one type our results hold that the standard pickler refuses (``types.MappingProxyType``,
+  the read-only mappings of a ``Gait``) is pickled as a dict and unpickled as a mapping proxy
+  again, by this module's own pickler (``copyreg`` is not touched: the code under test pickles
+  as it would without the tests).
+- **A failure is not cached.** When the computation raises (or skips), nothing is stored and the
+  next worker that asks computes it again, and fails the same way.
+
+The lock is ``fcntl.flock`` (POSIX). Where there is no ``fcntl`` each worker computes for itself.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import pickle
+import re
+import types
+from pathlib import Path
+from typing import Any, Callable, Iterator
+
+try:  # POSIX
+    import fcntl
+except ImportError:  # pragma: no cover - Windows: no sharing, each worker computes
+    fcntl = None  # type: ignore[assignment]
+
+_KEY = re.compile(r"[A-Za-z0-9_.\-]+")
+
+
+def _mapping_proxy(items: dict) -> types.MappingProxyType:
+    """Unpickle a ``types.MappingProxyType`` (pickled by :class:`_Pickler` as its dict)."""
+    return types.MappingProxyType(items)
+
+
+class _Pickler(pickle.Pickler):
+    """The standard pickler, plus ``types.MappingProxyType`` (as a dict, made read-only again)."""
+
+    def reducer_override(self, obj: Any) -> Any:
+        if type(obj) is types.MappingProxyType:
+            return _mapping_proxy, (dict(obj),)
+        return NotImplemented
+
+
+def dumps(value: Any) -> bytes:
+    """``pickle.dumps`` with :class:`_Pickler`."""
+    buffer = io.BytesIO()
+    _Pickler(buffer, protocol=pickle.HIGHEST_PROTOCOL).dump(value)
+    return buffer.getvalue()
+
+
+@contextlib.contextmanager
+def _locked(path: Path) -> Iterator[None]:
+    with open(path, "a+b") as handle:
+        fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_UN)
+
+
+class SessionCache:
+    """``cache.get(key, compute)``: ``compute()``, computed once per test session.
+
+    Parameters
+    ----------
+    folder : Path or None
+        The session's shared folder (one per run, see the module docstring), or ``None`` for a
+        per-process cache (no xdist, or no ``fcntl``).
+    """
+
+    def __init__(self, folder: Path | None):
+        self.folder = folder
+        self._values: dict[str, Any] = {}
+        if folder is not None:
+            folder.mkdir(parents=True, exist_ok=True)
+
+    def get(self, key: str, compute: Callable[[], Any]) -> Any:
+        """The value stored under ``key`` in this session, else ``compute()`` (then stored).
+
+        ``key`` names the computation exactly (one key, one computation): letters, digits,
+        ``_.-``.
+        """
+        if not _KEY.fullmatch(key):
+            raise ValueError(f"session cache key {key!r}: use letters, digits and _.-")
+        if key in self._values:
+            return self._values[key]
+        if self.folder is None:
+            value = compute()
+        else:
+            path = self.folder / f"{key}.pickle"
+            with _locked(self.folder / f"{key}.lock"):
+                if path.exists():
+                    value = pickle.loads(path.read_bytes())
+                else:
+                    value = compute()
+                    staged = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+                    staged.write_bytes(dumps(value))
+                    staged.replace(path)
+        self._values[key] = value
+        return value
+
+
+def session_folder(config: Any, basetemp: Path) -> Path | None:
+    """The folder shared by the workers of this run (``None`` when not an xdist worker, or
+    without ``fcntl``)."""
+    workerinput = getattr(config, "workerinput", None)
+    if workerinput is None or fcntl is None:
+        return None
+    return basetemp.parent / f"exotendon-session-cache-{workerinput['testrunuid']}"
