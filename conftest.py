@@ -30,6 +30,8 @@ read-only):
   model=ModelSettings(curves="degroote2016"))``, a short calibration with OpenSim's muscle
   curves (the OpenSim forward and metabolics cross-checks), and ``degroote2016_short_states``:
   its ``sweep(cal, [0.0, 30.0])``.
+- ``quick_calibration``: ``calibrate(load_gait(), CalibrationSettings(popsize=4, maxiter=3))``, a
+  short real calibration of the default model.
 - ``default_sweep``: ``sweep(default_calibration)``, the default seed-redistribution sweep
   (0…1000 N·m/rad in steps of 10).
 - ``default_sweep_static_optimization``: the same grid with ``redistribution="static_optimization"``.
@@ -171,6 +173,16 @@ def degroote2016_short_states(session_cache, degroote2016_short_calibration):
 
 
 @pytest.fixture(scope="session")
+def quick_calibration(session_cache, default_gait):
+    """``calibrate(load_gait(), CalibrationSettings(popsize=4, maxiter=3))``: a short real calibration
+    of the default model (subject anatomy, improved variant, seed 0), computed once per session."""
+    from exotendon.calibration import CalibrationSettings, calibrate
+
+    return session_cache.get("calibration-quick-popsize4-maxiter3",
+                             lambda: calibrate(default_gait, CalibrationSettings(popsize=4, maxiter=3)))
+
+
+@pytest.fixture(scope="session")
 def default_sweep(session_cache, default_calibration):
     """``sweep(default_calibration)``: the default sweep (seed redistribution, 0:1000:10 N·m/rad)."""
     from exotendon.stiffness_sweep import sweep
@@ -190,7 +202,7 @@ def default_sweep_static_optimization(session_cache, default_calibration):
 # ----------------------------------------------------------------------------- xdist scheduling
 #
 # ``--dist loadscope`` (pyproject addopts) sends each test module to one worker, so that its
-# module fixtures (calibrations, OpenSim runs) are computed once. Two refinements, for two
+# module fixtures (calibrations, OpenSim runs) are computed once. Refinements, for two
 # workers that finish together:
 #
 # - the modules of SAME_WORKER that share an expensive session fixture are one unit of work;
@@ -200,34 +212,52 @@ def default_sweep_static_optimization(session_cache, default_calibration):
 #   over them is computed only for the parameters a worker runs);
 # - the units of work are handed out heaviest first (HEAVY_MODULES: CPU seconds measured on
 #   the shared 2-core machine; only the order matters), the light ones filling the end of the
-#   run, instead of in order of their number of tests.
+#   run, instead of in order of their number of tests;
+# - the second and later workers start with NO_JIT_FIRST, heavy units that never call the
+#   compiled (numba) sweep kernels, while the first worker runs the heaviest units, which do: in
+#   a fresh checkout (CI) the kernels are compiled once, by the first worker, into numba's cache
+#   (``cache=True``, in the checkout), and the other workers load them from there instead of
+#   compiling the same kernels at the same time (~8 CPU s per kernel family and worker).
 
-#: Test modules (and doctest modules) by CPU seconds of a serial run (the order is what counts;
-#: measured on main 3269cb8, before the faster calibration of issue 13). Unlisted modules weigh 0
-#: and keep xdist's order, after these.
+#: Units of work (test modules, doctest modules, ``module[parameter]`` of SPLIT_BY_PARAMETER) by
+#: CPU seconds of a run with warm numba caches (the order is what counts; measured on wt-suite,
+#: issue 9, with the session cache of the root conftest). Unlisted units weigh 0 and keep
+#: xdist's order, after these.
 HEAVY_MODULES: dict[str, float] = {
-    "tests/validation/test_opensim_static_optimization.py": 33.0,  # per anatomy: calibration + OpenSim SO
-    "tests/validation/test_anatomy_opensim.py": 13.0,
-    "tests/integration/test_cli_end_to_end.py": 12.0,
-    "tests/integration/test_bad_inputs.py": 11.0,  # the session's default calibration
-    "tests/validation/test_calibration_validation.py": 11.0,
-    "tests/validation/test_calibration_emg_validation.py": 11.0,
-    "tests/unit/test_calibration.py": 10.0,
-    "src/exotendon/calibration/api.py": 10.0,  # doctests: calibrate, calibrate_seeds, compare_variants
-    "src/exotendon/design.py": 10.0,  # doctests: design_map, sensitivity
-    "tests/unit/test_plots.py": 9.0,
-    "tests/unit/test_design.py": 9.0,
-    "tests/validation/test_anatomical_model.py": 9.0,
-    "tests/unit/test_readme.py": 8.0,
-    "tests/integration/test_report_browser.py": 8.0,  # default calibration + sweep, Chromium
-    "tests/validation/test_stiffness_sweep_validation.py": 7.0,
-    "tests/integration/test_opensim_cli.py": 6.7,
+    "tests/integration/test_population_cluster.py": 28.0,  # 2-worker dask cluster, population, sensitivity
+    "tests/validation/test_opensim_static_optimization.py[subject]": 19.0,  # calibration + OpenSim SO
+    "tests/unit/test_calibration.py": 18.0,
+    "tests/validation/test_calibration_emg_validation.py": 17.0,  # five seeds
+    "tests/integration/test_cli_end_to_end.py": 13.0,
+    "tests/validation/test_opensim_forward.py": 12.0,
+    "tests/validation/test_opensim_static_optimization.py[paper]": 9.0,
+    "tests/validation/test_calibration_validation.py": 9.0,
+    "tests/unit/test_plots.py": 6.0,  # with test_report.py: synthetic_figures
+    "tests/unit/test_report.py": 2.0,
+    "tests/unit/test_design.py": 7.0,
+    "tests/validation/test_anatomy_opensim.py[rajagopal2016]": 6.5,
     "tests/integration/test_cli.py": 6.0,
-    "tests/unit/test_calibration_no_emg.py": 5.0,
-    "tests/integration/test_output_safety.py": 4.9,
-    "tests/validation/test_redistribution_bounds.py": 4.5,
-    "src/exotendon/stiffness_sweep.py": 3.0,
-    "src/exotendon/opensim/crosscheck.py": 3.0,
+    "tests/validation/test_anatomy_opensim.py[falisse2019_subject1]": 5.5,
+    "tests/integration/test_bad_inputs.py": 5.0,  # the session's default calibration
+    "tests/integration/test_report_browser.py": 5.0,  # default calibration + sweep, Chromium
+    "tests/integration/test_output_safety.py": 5.0,
+    "src/exotendon/calibration/api.py": 4.5,  # doctests: calibrate, calibrate_seeds, compare_variants
+    "tests/integration/test_opensim_cli.py": 4.5,
+    "tests/validation/test_opensim_metabolics.py": 4.4,
+    "tests/unit/test_path_geometry.py": 3.7,
+    "tests/unit/test_muscle_set.py": 3.5,
+    "src/exotendon/design.py": 3.0,  # doctests: design_map, sensitivity
+    "tests/unit/test_population.py": 3.0,
+    "tests/unit/test_calibration_no_emg.py": 2.5,
+    "tests/unit/test_stiffness_sweep.py": 2.2,
+    "src/exotendon/opensim/crosscheck.py": 1.7,
+    "tests/unit/test_curves.py": 1.5,
+    "tests/unit/test_layers.py": 1.3,
+    "tests/unit/test_study.py": 1.2,
+    "tests/unit/test_sweep_reference.py": 1.1,
+    "src/exotendon/stiffness_sweep.py": 1.0,
+    "tests/validation/test_datasets.py": 1.0,
+    "tests/unit/test_redistribution.py": 1.0,  # ~13 CPU s with a cold numba cache (compiles the QP kernels)
 }
 
 #: Modules whose units of work are their module fixture's parameters.
@@ -242,10 +272,19 @@ SAME_WORKER = {
     "tests/unit/test_report.py": "synthetic_figures",
 }
 
+#: Heavy units that call no compiled sweep kernel (calibrations, OpenSim path sampling): the
+#: first units of the second and later workers, heaviest first (see above).
+NO_JIT_FIRST = (
+    "tests/validation/test_calibration_emg_validation.py",
+    "tests/validation/test_calibration_validation.py",
+    "tests/validation/test_anatomy_opensim.py[rajagopal2016]",
+    "tests/validation/test_anatomy_opensim.py[falisse2019_subject1]",
+)
+
 
 @pytest.hookimpl(optionalhook=True)  # an xdist hook: unknown with -p no:xdist
 def pytest_xdist_make_scheduler(config, log):
-    """``--dist loadscope`` with SPLIT_BY_PARAMETER and heaviest-first (see above)."""
+    """``--dist loadscope`` with SPLIT_BY_PARAMETER, heaviest-first and NO_JIT_FIRST (see above)."""
     if config.getvalue("dist") != "loadscope":
         return None
     from xdist.scheduler import LoadScopeScheduling
@@ -261,11 +300,17 @@ def pytest_xdist_make_scheduler(config, log):
 
         @staticmethod
         def _weight(scope: str) -> float:
-            modules = [m for m, group in SAME_WORKER.items() if group == scope] or [scope.split("::")[0].split("[")[0]]
-            return sum(HEAVY_MODULES.get(m, 0.0) for m in modules)
+            modules = [m for m, group in SAME_WORKER.items() if group == scope] or [scope]
+            return sum(HEAVY_MODULES.get(m, HEAVY_MODULES.get(m.split("[")[0], 0.0)) for m in modules)
 
         def _assign_work_unit(self, node) -> None:
-            heaviest = max(self.workqueue, key=self._weight)  # the first of equals: xdist's order
+            candidates = list(self.workqueue)
+            first_node = min(self.nodes, key=lambda n: n.gateway.id)
+            if node is not first_node and len(self.assigned_work.get(node, {})) < len(NO_JIT_FIRST):
+                candidates = [scope for scope in candidates if scope in NO_JIT_FIRST] or candidates
+            elif node is first_node:  # the first worker leaves NO_JIT_FIRST to the others while it can
+                candidates = [scope for scope in candidates if scope not in NO_JIT_FIRST] or candidates
+            heaviest = max(candidates, key=self._weight)  # the first of equals: xdist's order
             self.workqueue.move_to_end(heaviest, last=False)
             super()._assign_work_unit(node)
 

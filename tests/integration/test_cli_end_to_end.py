@@ -96,14 +96,15 @@ def test_export_osim_from_a_saved_calibration(tmp_path, capsys, default_calibrat
 
 
 @needs_science
-def test_design_from_a_saved_calibration_equals_design_map(tmp_path, capsys):
-    """A quick real calibration (tiny DE budget), saved; `exotendon design --calibration` on a
-    3 × 3 grid writes design.nc equal to design_map on the loaded calibration with the same settings."""
-    from exotendon.calibration import Calibration, CalibrationSettings, calibrate
+def test_design_from_a_saved_calibration_equals_design_map(tmp_path, capsys, quick_calibration):
+    """A quick real calibration (tiny DE budget: the session's ``quick_calibration``, root
+    conftest.py, ``calibrate(load_gait(), CalibrationSettings(popsize=4, maxiter=3))``), saved;
+    `exotendon design --calibration` on a 3 × 3 grid writes design.nc equal to design_map on the
+    loaded calibration with the same settings."""
+    from exotendon.calibration import Calibration
     from exotendon.design import design_map
-    from exotendon.gait import load_gait
 
-    cal_file = calibrate(load_gait(), CalibrationSettings(popsize=4, maxiter=3)).save(tmp_path / "calibration.json")
+    cal_file = quick_calibration.save(tmp_path / "calibration.json")
     out = tmp_path / "design"
     code, stdout, err = _run(capsys, "design", "--calibration", str(cal_file), "--out", str(out),
                              "--stiffness", "0:100:50", "--engagement-angle-deg", "-10:10:10")

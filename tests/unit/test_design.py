@@ -46,9 +46,12 @@ def calibration(gait):
 
 
 @pytest.fixture(scope="module")
-def subject_calibration(gait):
-    # the default since issue 10: the subject's anatomy
-    return calibrate(gait, CalibrationSettings(**QUICK), variant="improved")
+def subject_calibration(quick_calibration):
+    # the default since issue 10: the subject's anatomy; calibrate(load_gait(),
+    # CalibrationSettings(**QUICK)) (improved variant), the session's quick_calibration (root conftest.py)
+    assert (quick_calibration.settings.popsize, quick_calibration.settings.maxiter) == (QUICK["popsize"], QUICK["maxiter"])
+    assert quick_calibration.settings.variant == "improved"
+    return quick_calibration
 
 
 @pytest.fixture(scope="module")
