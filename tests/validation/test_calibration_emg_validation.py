@@ -7,7 +7,12 @@ objective").
   activation (step H and step I) in [0, 1].
 * rajagopal2016 (held out, the same defaults, nothing tuned): per-muscle r² ≥ 0.6 and activations
   in [0, 1] are asserted; joint R² ≥ 0.90 is not reached yet (strict xfail: the test fails the
-  day it passes, so the marker must then go).
+  day it passes, so the marker must then go). Why (docs/calibration.md, "Why rajagopal2016 falls
+  short of R² 0.90"): the iliopsoas test curve, a published timing pattern, starts too late for
+  this subject's hip flexion moment. Two tests check that account: the residual is a flexion
+  deficit in 40–59 % GC with the iliopsoas's timing and strength unknowns on their bounds, and
+  with the iliopsoas curve from static optimization (the EMG-free scheme) the same defaults
+  reach the joint target.
 * Over 5 seeds: joint R² spread ≤ 0.01 and spread of the metabolic energy ≤ 5 % (max − min over
   the mean). Seed 0 is the session's default calibration (root conftest.py).
 
@@ -16,10 +21,16 @@ Run with ``-s`` to see the numbers.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
-from exotendon.calibration import ACTIVATION_TOLERANCE, calibrate
+from exotendon.calibration import ACTIVATION_TOLERANCE, STRENGTH_FACTOR_BOUNDS, CalibrationSettings, calibrate
+from exotendon.calibration.no_emg import so_test_activations
+from exotendon.calibration.problem import resolve_model
+from exotendon.curves import get_curve_set
+from exotendon.emg import EMD_MIN, SHAPE_FACTOR_MIN
 from exotendon.readers import read_gait
 
 TARGET_MUSCLES = ("rectus_femoris", "gluteus_maximus", "hamstrings")
@@ -63,10 +74,44 @@ def test_rajagopal2016_muscle_level_and_activations(rajagopal):
     _assert_unit_interval(rajagopal)
 
 
-@pytest.mark.xfail(strict=True, reason="rajagopal2016 joint R² is about 0.80 with the knee-share and EMG "
-                   "terms (0.92 without them, with a rectus femoris activation of 2.75): docs/calibration.md")
+@pytest.mark.xfail(strict=True, reason="rajagopal2016 joint R² is about 0.80: the iliopsoas's published "
+                   "timing pattern (50-75 % GC) starts about 160 ms too late for this subject's hip flexion "
+                   "moment (peak at 53 % GC) and no other model muscle may supply it: docs/calibration.md, "
+                   "'Why rajagopal2016 falls short of R² 0.90'")
 def test_rajagopal2016_joint_r2_target(rajagopal):
     assert rajagopal.metrics.joint_r2 >= 0.90
+
+
+def test_rajagopal2016_shortfall_is_a_late_stance_flexion_deficit(rajagopal):
+    # docs/calibration.md, "Why rajagopal2016 falls short of R² 0.90" (measured: mean residual
+    # -0.22 N·m/kg over 40-59 % GC, 54 % of the squared residual in 30-59 % GC)
+    ts = rajagopal.timeseries
+    residual = ts.model_hip_moment.values - ts.measured_hip_moment.values
+    assert residual[40:60].mean() < -0.15
+    assert (residual[30:60] ** 2).sum() / (residual**2).sum() > 0.4
+    # everything that could make the iliopsoas act earlier or stronger is on its bound
+    h, i = rajagopal.step_h, rajagopal.muscles.names.index("iliopsoas")
+    assert h.delays[i] == pytest.approx(EMD_MIN, abs=1e-3)
+    assert h.shape_factor[i] == pytest.approx(SHAPE_FACTOR_MIN, abs=0.01)
+    assert h.strength[i] == pytest.approx(STRENGTH_FACTOR_BOUNDS[1], abs=0.01)
+
+
+def test_rajagopal2016_reaches_the_joint_target_with_an_iliopsoas_curve_from_static_optimization(shared_data):
+    # the diagnosis's counter-check: keep the measured muscles on their EMG, give only the
+    # iliopsoas (no EMG: a published pattern) the timing of the static optimization on the
+    # subject's model (calibration.no_emg); measured: R² 0.962, r² 0.97 / 0.94 / 0.91
+    gait = read_gait(shared_data / "rajagopal2016_walk")
+    settings, muscles, geometry = resolve_model(gait, CalibrationSettings())
+    so = so_test_activations(gait, muscles, geometry, curves=get_curve_set(settings.curves),
+                             pennation=settings.pennation, model_mass=settings.model_mass)
+    emg = {**gait.emg, "iliopsoas": np.asarray(so.sel(muscle="iliopsoas").values)}
+    source = {**gait.emg_source, "iliopsoas": "static optimization (diagnostic)"}
+    cal = calibrate(dataclasses.replace(gait, emg=emg, emg_source=source))
+    _print("rajagopal2016, iliopsoas from static optimization", cal)
+    assert cal.metrics.joint_r2 >= 0.90
+    for k in TARGET_MUSCLES:
+        assert cal.metrics.emg_pearson_r2[k] >= 0.6, (k, cal.metrics.emg_pearson_r2[k])
+    _assert_unit_interval(cal)
 
 
 @pytest.fixture(scope="module")

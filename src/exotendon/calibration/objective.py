@@ -41,11 +41,14 @@ __all__ = ["W_KNEE", "W_EMG", "W_REG", "W_EFFORT", "knee_share_error", "emg_disa
 #: Weight of the knee-share term (N·m/kg per N·m/kg: the same units as the hip RMSE). Our choice,
 #: not a literature value: at 1 the hamstrings' early-stance co-contraction (against the
 #: measured knee extension moment) is suppressed and the hip fit drops to R² 0.92 on the default
-#: cycle; at 0.3 the biarticular knee error halves (0.078 -> 0.045 N·m/kg) at R² 0.94.
+#: cycle (0.914 at 0.6); at 0.3 the biarticular knee error falls from 0.074 (term off) to 0.053
+#: N·m/kg at R² 0.943 (0.950 off). Ablation on both datasets: docs/calibration.md, "Why
+#: rajagopal2016 falls short of R² 0.90" (scripts/calibration_diagnosis.py).
 W_KNEE = 0.3
 #: Weight of the EMG term [N·m/kg per unit of 1 − r²]. Our choice, not a literature value: a
 #: muscle whose activation has lost all correlation with its EMG (1 − r² = 1) costs like
-#: 0.1 N·m/kg of hip RMSE; at 0.05 the rajagopal2016 rectus femoris r² stays at 0.22.
+#: 0.1 N·m/kg of hip RMSE; at 0.05 the hamstrings' r² falls to 0.73 on the default cycle and to
+#: 0.82 on rajagopal2016 (0.76 and 0.97 at 0.1), with the EMG term off to 0.70 and 0.14.
 W_EMG = 0.1
 #: Weight of the regularization [N·m/kg per unit mean (log factor)²]. Our choice, small: a factor
 #: of 1.5 (log² = 0.16) on every muscle costs 0.008 N·m/kg. It also sets the seed spread: at 0.01
