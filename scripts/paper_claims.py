@@ -394,7 +394,7 @@ CLAIMS: tuple[Claim, ...] = (
 WHY_PAPER: dict[int, tuple[tuple[str, str], str]] = {
     1: (("yes", "yes"), "M_J = J·max(θe − δ, 0): linear in J, engaged only while the hip is extended (35–67 % GC)"),
     2: (("partly", "partly"), "biological = target − M_J (mode independent); its magnitude is least where M_J matches "
-        "the late-stance flexion demand (peak 33 N·m, hip extended 0.31 rad): ≈ 90 N·m/rad here, ≈ 200 in the "
+        "the late-stance flexion demand (peak 33 N·m, hip extended 0.31 rad): 86 N·m/rad here, ≈ 200 in the "
         "paper (a larger demand)"),
     3: (("no", "no"), "the spring replaces flexor moment, down to the flexors' passive moment (a = 0 is the "
         "floor); in SO the flexors are at a = 0 in 35–65 % already at J = 0, so nothing changes. The paper's "
@@ -404,17 +404,18 @@ WHY_PAPER: dict[int, tuple[tuple[str, str], str]] = {
         "QP) and the rest is shortfall"),
     5: (("yes", "yes"), "the iliopsoas' share falls as the extensors' moment grows, and levels off at its passive "
         "moment's share"),
-    6: (("no", "no"), "rectus femoris carries most of the window's flexion at J = 0 (mostly passive: a ≈ 0.01 "
-        "in seed, 0 in SO), so there is no initial rise; its passive moment stays, so the MDC tends to a floor, "
-        "not 0"),
+    6: (("no", "no"), "rectus femoris carries most of the window's flexion at J = 0, mostly passive (its fiber "
+        "is stretched to ≈ 1.3 l0; a ≈ 0.01 in seed, 0 in SO), so there is no initial rise; the passive moment "
+        "stays, so the MDC tends to a floor, not 0"),
     7: (("yes", "yes"), "the extensors take the resistance, the gluteus maximus most of it"),
     8: (("no", "no"), "both extensors resist the spring, so the hamstrings' share grows too (seed: up to "
         "≈ 400 N·m/rad, then jagged, see 10; SO: min Σa² recruits both)"),
     9: (("partly", "no"), "the flexors keep their passive moment: seed unloads only the active part (both "
         "fall to a floor well above 0); in SO they are at a = 0 from J = 0 and do not change"),
-    10: (("partly", "yes"), "seed: the hamstrings' moment rises to ≈ 400 N·m/rad, then jags by up to 30 % "
-         "between neighbouring stiffnesses: the seed iteration's conservative a = 1 force depends on its path "
-         "(docs: 'Mode seed'); SO: both rise"),
+    10: (("partly", "yes"), "seed: the hamstrings' moment rises to ≈ 400 N·m/rad, then jags (drops of up to 17 % "
+         "from one grid stiffness to the next): the seed iteration's conservative a = 1 force depends on its "
+         "path (\"Mode seed\"); at 1000 N·m/rad the hamstrings' activation is at most 0.87 at the samples with a "
+         "shortfall. SO: both rise"),
     11: (("yes", "no"), "seed unloads the iliopsoas to its passive force; in SO it is passive from J = 0"),
     12: (("yes", "no"), "as 11, for the rectus femoris"),
     13: (("partly", "yes"), "as 10: in seed both forces flatten or jag where the extensors reach the iteration's "
@@ -422,7 +423,7 @@ WHY_PAPER: dict[int, tuple[tuple[str, str], str]] = {
     14: (("no", "no"), "the iliopsoas' force falls to (seed) or stays at (SO) its passive value, so its power in "
          "55–65 % falls or stays"),
     15: (("no", "no"), "the spring is engaged only while δ < 0 (35–67 % GC): most of 60–85 % is unassisted "
-         "swing, and the rectus femoris there is passive in both modes"),
+         "swing, where the redistribution changes nothing"),
     16: (("partly", "no"), "more force while the fiber lengthens (the hip flexes again from 54 % GC): more power in "
          "magnitude, but eccentric (negative); seed first gains a little positive power (to ≈ 110 N·m/rad)"),
     17: (("partly", "yes"), "the power follows the hamstrings' force (seed: jagged above ≈ 400 N·m/rad, see 10); "
