@@ -2,8 +2,8 @@
 
 The markdown of "Results on the default calibration" / "Results on the paper's model" and of the
 two trend tables ("The paper's trend statements (§3.2–3.6), one by one") comes from
-``scripts/paper_claims.py`` (the 22 statements as data, their verdict rules, the energy table and
-the optimum lines); this script prints it first, then the other numbers of those sections and of
+``scripts/paper_claims.py`` (the 22 statements as data, evaluated with the rules of
+``scripts/verdict_rules.py``; the energy table and the optimum lines); this script prints it first, then the other numbers of those sections and of
 the mode sections: the "Why so low" numbers, the capacity of the seed rule at large J (activations
 at the samples with a shortfall), the static-optimization iteration and consistency figures, and
 the same sweep without the stall test.
