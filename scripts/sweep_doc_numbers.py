@@ -62,7 +62,9 @@ def why_so_low(r: pc.Run) -> None:
     for mode, ds in r.coarse.items():
         # where the redistribution falls short at J = 1000: how active are the extensors there?
         d = ds.sel(stiffness=pc.J_MAX)
-        short = d["shortfall"].values < -1e-6
+        # (a shortfall below 1e-3 N·m is a round-off clip of the calibration's activation, e.g.
+        # −5.9e-7 at 85 % GC on the paper's model, not a capacity limit)
+        short = d["shortfall"].values < -1e-3
         a = d["activation"].sel(muscle=[GM, HA]).values[:, short]
         if short.any():
             top = a.max(axis=0)
