@@ -156,7 +156,8 @@ QUANTITIES: dict[str, Quantity] = {
 
 P = Part
 CLAIMS: tuple[Claim, ...] = (
-    Claim(1, "§3.2", "assistance moment in 35–65 % grows with J (the paper's \"downward\", extension +)",
+    Claim(1, "§3.2", "assistance moment in 35–65 % grows with J (the paper's \"downward trend\" in its "
+          "extension-positive sign)",
           (P("assistance", "increases"),)),
     Claim(2, "§3.2", "biological moment in 35–65 % falls with J below 200 N·m/rad, rises above",
           (P("abs_biological", "falls_then_rises", 200.0),)),
