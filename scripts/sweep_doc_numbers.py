@@ -81,6 +81,20 @@ def static_optimization_numbers(r: pc.Run) -> None:
 
     so = r.coarse["static_optimization"]
     print("\n== Other numbers of docs/sweep.md (mode sections) ==")
+    print(f"seed iterations (0:10:1000): {r.coarse['seed'].attrs['iterations']}; every row converged: "
+          f"{bool(r.coarse['seed']['converged'].values.all())}")
+    for mode, ds in r.coarse.items():
+        knee = float(ds["knee_moment_change_window_mean"].sel(stiffness=100.0))
+        opt = ds["optimal_stiffness"]
+        print(f"{mode}: knee_moment_change_window_mean at J=100 {knee:.1f} N·m; optimum evaluations "
+              f"{opt.attrs.get('evaluations')}")
+    for mode in pc.MODES:
+        js = []
+        for step in (50.0, 25.0, 10.0, 5.0, 1.0):
+            ds = r.fine[mode] if step == 1.0 else sweep(r.calibration, np.arange(0.0, 1000.0 + step, step),
+                                                          redistribution=mode)
+            js.append(f"{float(ds['optimal_stiffness']):.2f}")
+        print(f"{mode}: optimum on the grids of step 50 / 25 / 10 / 5 / 1 N·m/rad: {' / '.join(js)}")
     print(f"SO iterations (default tolerance {so.attrs['consistency_tolerance']:g} N): {so.attrs['iterations']}")
     res = so["sample_consistency_residual"].values
     bad = np.unique(np.nonzero(res > so.attrs["consistency_tolerance"])[1])
