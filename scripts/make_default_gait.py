@@ -11,6 +11,11 @@ Sources (see docs/data.md and ../shared/data/README.md):
   (Apache-2.0): gluteus maximus envelope over the right cycle 0.2505–1.395 s, clipped at 0,
   time-normalized to 100 samples on [0, 1), scaled to peak 1 within the cycle.
 - Iliopsoas: a published timing pattern (not measured), :func:`exotendon.activation.iliopsoas_timing_pattern`.
+- Auxiliary EMG for the crosstalk check (docs/emg.md): falisse2019 subject1 vastus lateralis,
+  vastus medialis and tensor fasciae latae (the recorded neighbours of its rectus femoris),
+  clipped at 0 and scaled to peak 1, as ``emg_aux_<name>`` columns. No gluteus medius: the
+  default's gluteus maximus is another subject's (rajagopal2016), so a falisse2019 neighbour
+  would be compared with a different person.
 
 Usage::
 
@@ -39,6 +44,9 @@ from exotendon.names import MUSCLES
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_DATA = REPO.parent / "shared" / "data"
 DEFAULT_OUTPUT = REPO / "src" / "exotendon" / "data" / "default_gait.csv"
+#: falisse2019 subject1 channels kept as auxiliary EMG (the neighbours of its rectus femoris in
+#: exotendon.emg.EMG_NEIGHBOURS), by their Gait.emg_auxiliary key.
+AUXILIARY = ("vastus_lateralis", "vastus_medialis", "tensor_fasciae_latae")
 
 MIT_NOTICE = """\
 MIT License
@@ -114,6 +122,10 @@ def header_notes() -> list[str]:
         "  100 samples on [0, 1), scaled to peak 1 within the cycle. A second subject: timing only.",
         "emg_hamstrings [1]: mean of falisse2019 Hamstrings-medialis and Hamstrings-lateralis, each",
         "  scaled to peak 1 first; the mean rescaled to peak 1.",
+        "emg_aux_vastus_lateralis [1], emg_aux_vastus_medialis [1], emg_aux_tensor_fasciae_latae [1]:",
+        "  auxiliary EMG, used by no model muscle, only by the crosstalk check of the rectus femoris",
+        "  channel (docs/emg.md): falisse2019 EMG.subject1.mean Vastus-lateralis (11 trials),",
+        "  Vastus-medialis and Tensor-fasciae-latae (6 trials), each clipped at 0 and scaled to peak 1.",
         "iliopsoas_pattern [1]: NOT MEASURED. No dataset has iliopsoas EMG. A published timing pattern:",
         f"  raised-cosine burst from {100 * ILIOPSOAS_ONSET:g} % to {100 * ILIOPSOAS_OFFSET:g} % GC, "
         f"peak 1 at {50 * (ILIOPSOAS_ONSET + ILIOPSOAS_OFFSET):g} % GC, 0 elsewhere",
@@ -122,6 +134,9 @@ def header_notes() -> list[str]:
         "  28:542): onset in late terminal stance, peak near toe-off, off at the end of initial swing.",
         "EMG amplitudes are unknown in both datasets (arbitrary normalization): use the envelopes for",
         "shape and timing only.",
+        "",
+        "PROVENANCE of the emg_aux_ columns: read by exotendon.readers.read_falisse2019 from the same",
+        "ExperimentalData.mat (Gait.emg_auxiliary), on the same 0..99 % grid; added for issue 11.",
         "",
         "DERIVED VALUES: mass 62 kg = sum of the body masses of subject1.osim; stride_time 1.05 s =",
         "stride length 1.377 m / mean pelvis speed 1.318 m/s (derived in the data README, not stated",
@@ -145,11 +160,15 @@ def build(data: Path):
         "and hamstrings EMG; Rajagopal et al. 2016 (opensim-core, Apache-2.0) gluteus maximus EMG; "
         "iliopsoas = published timing pattern, not measured"
     )
+    missing = [k for k in AUXILIARY if k not in falisse.emg_auxiliary]
+    if missing:
+        raise SystemExit(f"falisse2019 subject1 has no EMG channel {missing[0]!r}; expected {AUXILIARY}")
     return dataclasses.replace(
         falisse,
         emg={m: emg[m] for m in order},
         emg_source={m: source[m] for m in order},
         provenance=provenance,
+        emg_auxiliary={k: falisse.emg_auxiliary[k] for k in AUXILIARY},
     )
 
 

@@ -279,10 +279,13 @@ def run(
         the_study = Study.from_results(calibration, result, cfg, gait)
         the_study.write(tmp, progress=progress.stages())
         summary = the_study.summary
+    from .report import emg_flags_line
+
+    flags = emg_flags_line(summary)  # one more line only if an EMG channel is flagged (docs/emg.md)
     progress.done(
         f"exotendon: wrote {target} in {time.perf_counter() - t0:.1f} s: optimal stiffness "
         f"{summary['optimal_stiffness_nm_per_rad']:.4g} N·m/rad, metabolic change "
-        f"{summary['metabolic_change_percent']:+.2f} % vs J = 0"
+        f"{summary['metabolic_change_percent']:+.2f} % vs J = 0" + (f"\n{flags}" if flags else "")
     )
 
 

@@ -26,6 +26,7 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import math
+import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import MappingProxyType
@@ -127,6 +128,36 @@ def _readonly(values: Any, name: str) -> np.ndarray:
     return arr
 
 
+#: An auxiliary EMG channel name: lower case, digits and "_" (also a CSV column ``emg_aux_<name>``).
+_CHANNEL_RE = re.compile(r"^[a-z][a-z0-9_]*$")
+
+
+def _auxiliary(channels: Any, emg: Mapping[str, np.ndarray], n: int) -> dict[str, np.ndarray]:
+    """Checked, read-only auxiliary EMG channels (see :class:`Gait`), in the given order."""
+    out: dict[str, np.ndarray] = {}
+    for name, values in dict(channels or {}).items():
+        if not isinstance(name, str) or not _CHANNEL_RE.match(name):
+            raise GaitDataError(
+                f"Gait.emg_auxiliary has key {name!r}; expected a lower-case channel name such as 'vastus_lateralis'"
+            )
+        if name in emg:
+            raise GaitDataError(f"Gait.emg_auxiliary has key {name!r}, which Gait.emg has too; expected other channels")
+        arr = np.array(values, dtype=float)
+        if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+            raise GaitDataError(
+                f"Gait.emg_auxiliary[{name!r}] has shape {arr.shape} or non-finite values; expected ({n},) finite"
+            )
+        if arr.min() < -EMG_TOL or arr.max() > 1.0 + EMG_TOL:
+            raise GaitDataError(
+                f"Gait.emg_auxiliary[{name!r}] spans {arr.min():.4g} to {arr.max():.4g}; expected values in [0, 1] "
+                "(normalized envelope)"
+            )
+        arr = np.clip(arr, 0.0, 1.0)
+        arr.setflags(write=False)
+        out[name] = arr
+    return out
+
+
 def _argmax_text(x: np.ndarray, percent: np.ndarray, scale: float, unit: str) -> str:
     i, j = int(np.argmax(x)), int(np.argmin(x))
     return (
@@ -160,13 +191,21 @@ class Gait:
         Subject body mass [kg] and height [m].
     provenance : str
         Where the cycle comes from and how it was processed.
+    emg_auxiliary : mapping of str to array_like, optional
+        EMG envelopes [1] of recorded channels that no model muscle uses (vastus lateralis,
+        gluteus medius …), on the same grid, processed like the model channels (clipped at 0,
+        scaled to peak 1 within the cycle), values in [0, 1]. Keys are the dataset's channel
+        names in lower case with ``-`` and spaces as ``_`` (``"vastus_lateralis"``), never a
+        key of ``emg``. Only the crosstalk check (:func:`exotendon.emg.crosstalk_report`)
+        reads them; the calibration uses ``emg`` alone (docs/emg.md).
 
     Raises
     ------
     GaitDataError
         Arrays of different lengths, fewer than 20 samples, a phase that is not the periodic
         grid, non-finite values, angles beyond ±π rad (degrees?), EMG outside [0, 1] or
-        without a source, an unknown muscle, a non-positive stride time, mass or height.
+        without a source, an unknown muscle, an auxiliary channel that is not a lower-case
+        name or repeats an ``emg`` key, a non-positive stride time, mass or height.
 
     Examples
     --------
@@ -192,6 +231,7 @@ class Gait:
     mass: float | None = quantity("kg", 0.0, 500.0, "subject body mass", default=None)
     height: float | None = quantity("m", 0.0, 3.0, "subject height", default=None)
     provenance: str = ""
+    emg_auxiliary: Mapping[str, np.ndarray] = dataclasses.field(default_factory=dict)
 
     # ------------------------------------------------------------------ validation
     def __post_init__(self) -> None:
@@ -277,6 +317,7 @@ class Gait:
         set_(self, "emg", MappingProxyType(emg))
         set_(self, "emg_source", MappingProxyType({m: str(sources[m]) for m in emg}))
         set_(self, "provenance", str(self.provenance))
+        set_(self, "emg_auxiliary", MappingProxyType(_auxiliary(self.emg_auxiliary, emg, n)))
 
     # ------------------------------------------------------------------ derived
     @property
@@ -324,6 +365,8 @@ class Gait:
             )
             and dict(self.emg_source) == dict(other.emg_source)
             and all(same(self.emg[m], other.emg[m]) for m in self.emg)
+            and list(self.emg_auxiliary) == list(other.emg_auxiliary)
+            and all(same(v, other.emg_auxiliary[k]) for k, v in self.emg_auxiliary.items())
         )
 
     __hash__ = None  # type: ignore[assignment]
@@ -332,8 +375,8 @@ class Gait:
     def resample(self, n_samples: int) -> Gait:
         """The same cycle on a grid of ``n_samples`` points (periodic cubic spline).
 
-        EMG envelopes are clipped to [0, 1] after interpolation (a spline can overshoot by a
-        little near sharp bursts).
+        EMG envelopes (and the auxiliary channels) are clipped to [0, 1] after interpolation (a
+        spline can overshoot by a little near sharp bursts).
 
         Examples
         --------
@@ -354,10 +397,15 @@ class Gait:
         out = periodic_resample(self.phase, stack, n)
         fields = dict(zip(names, out[: len(names)]))
         emg = {m: np.clip(out[len(names) + i], 0.0, 1.0) for i, m in enumerate(self.emg)}
+        aux = {}
+        if self.emg_auxiliary:  # resampled apart: the model channels' numbers do not depend on them
+            a = periodic_resample(self.phase, np.stack(list(self.emg_auxiliary.values())), n)
+            aux = {k: np.clip(a[i], 0.0, 1.0) for i, k in enumerate(self.emg_auxiliary)}
         return dataclasses.replace(
             self,
             phase=cycle_grid(n),
             emg=emg,
+            emg_auxiliary=aux,
             provenance=(
                 f"{self.provenance} | resampled from {self.n_samples} to {n} samples "
                 "(periodic cubic spline)"
@@ -369,7 +417,8 @@ class Gait:
         """The cycle as an :class:`xarray.Dataset` (dim ``cycle``; EMG along ``muscle``).
 
         Coordinates: ``cycle`` = gait-cycle percent, ``time`` [s] along ``cycle``, ``muscle``
-        (those with EMG, in MUSCLES order) with ``emg_source``. Variables carry
+        (those with EMG, in MUSCLES order) with ``emg_source``, and ``channel`` for the
+        auxiliary EMG (variable ``emg_auxiliary``, if any). Variables carry
         ``attrs["units"]`` and ``attrs["long_name"]``.
 
         Examples
@@ -408,6 +457,13 @@ class Gait:
                 np.stack([self.emg[m] for m in muscles]),
                 {"units": "1", "long_name": "normalized EMG envelope / timing pattern (see emg_source)"},
             )
+        if self.emg_auxiliary:
+            coords["channel"] = ("channel", list(self.emg_auxiliary))
+            data["emg_auxiliary"] = (
+                ("channel", "cycle"),
+                np.stack(list(self.emg_auxiliary.values())),
+                {"units": "1", "long_name": "auxiliary EMG envelope (crosstalk check only; peak 1 in the cycle)"},
+            )
         attrs: dict[str, Any] = {
             "stride_time": self.stride_time,
             "stride_time_units": "s",
@@ -440,6 +496,8 @@ class Gait:
             lines.append(f"  emg {m:<16s}: peak at {pc[int(np.argmax(values))]:.0f} %; {self.emg_source[m]}")
         if not self.emg:
             lines.append("  emg: none")
+        if self.emg_auxiliary:
+            lines.append(f"  emg auxiliary (crosstalk check only): {', '.join(self.emg_auxiliary)}")
         if self.provenance:
             lines.append(f"  provenance  : {self.provenance}")
         return "\n".join(lines)
@@ -454,8 +512,9 @@ class Gait:
         Metadata lines (``# key: value``) come first, then ``notes`` as ``# `` comment lines,
         then the header and one row per sample. Angles are written in degrees. A muscle whose
         source starts with "published timing pattern" is written as ``<muscle>_pattern``, a
-        measured one as ``emg_<muscle>``. ``read_gait`` reads the file back to within the
-        printed precision (1e-8 deg, 1e-8 N·m/kg).
+        measured one as ``emg_<muscle>``, an auxiliary channel as ``emg_aux_<name>``.
+        ``read_gait`` reads the file back to within the printed precision (1e-8 deg, 1e-8
+        N·m/kg).
 
         Examples
         --------
@@ -487,6 +546,10 @@ class Gait:
         for m, env in self.emg.items():
             pattern = self.emg_source[m].startswith("published timing pattern")
             cols.append(f"{m}_pattern [1]" if pattern else f"emg_{m} [1]")
+            values.append(env)
+            fmts.append("%.8f")
+        for name, env in self.emg_auxiliary.items():
+            cols.append(f"emg_aux_{name} [1]")
             values.append(env)
             fmts.append("%.8f")
         table = np.stack(values, axis=1)

@@ -287,14 +287,18 @@ class Problem:
 
 
 def _crosstalk(gait, test):
-    """Crosstalk / baseline flags of the gait's EMG channels used by the model (None without
-    EMG channels or when the channels cannot be checked)."""
+    """Crosstalk / baseline flags of the measured EMG channels the model uses, against every
+    recorded neighbour among the gait's channels (``emg`` and ``emg_auxiliary``, docs/emg.md);
+    None without measured channels or when they cannot be checked. A timing pattern is no
+    recording: it is not checked."""
     channels = {k: np.asarray(v, dtype=float) for k, v in (getattr(gait, "emg", None) or {}).items()}
-    used = [c for c in dict(test.attrs.get("channels", {})).values() if c in channels]
-    if not channels or not used:
+    measured = dict(zip(test["muscle"].values.tolist(), test["measured"].values.tolist()))
+    used = [c for m, c in dict(test.attrs.get("channels", {})).items() if c in channels and measured.get(m)]
+    if not used:
         return None
+    aux = {k: np.asarray(v, dtype=float) for k, v in (getattr(gait, "emg_auxiliary", None) or {}).items()}
     try:
-        return crosstalk_report(channels, checked=used)
+        return crosstalk_report({**aux, **channels}, checked=used)  # a model channel wins a name clash
     except (ExotendonError, ValueError):  # a flat or short channel: not checkable
         return None
 

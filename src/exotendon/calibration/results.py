@@ -505,14 +505,10 @@ def _emg_metrics(vs_h, vs_i, used: bool) -> dict[str, dict[str, float]]:
 
 
 def _crosstalk_flags(report) -> dict[str, Any]:
-    """JSON-ready crosstalk / baseline flags of :func:`exotendon.emg.crosstalk_report` (or {})."""
-    if report is None:
-        return {}
-    return {"crosstalk": list(report.crosstalk), "baseline": list(report.baseline),
-            "floors": {k: float(v) for k, v in report.floors.items()},
-            "max_r": {p.channel: max(float(q.r) for q in report.pairs if q.channel == p.channel)
-                      for p in report.pairs},
-            "threshold": float(report.threshold), "floor_threshold": float(report.floor_threshold)}
+    """JSON-ready crosstalk / baseline flags of :func:`exotendon.emg.crosstalk_report`
+    (``CrosstalkReport.to_dict``: flagged channels, every pair with its neighbour, window and r,
+    floors, thresholds), or {} without a check (no EMG)."""
+    return {} if report is None else report.to_dict()
 
 
 def calibration_timeseries(problem, settings, fwd, state, model, b, p_me) -> xr.Dataset:

@@ -121,6 +121,48 @@ class CrosstalkReport:
                 return p.r
         raise KeyError(f"no pair {c!r} / {nb!r} in window {window!r}")
 
+    def strongest(self, channel: str) -> CrosstalkPair | None:
+        """The pair of largest ``r`` of a checked channel (any window), or None without a
+        recorded neighbour."""
+        c = canonical_channel(channel)
+        pairs = [p for p in self.pairs if p.channel == c]
+        return max(pairs, key=lambda p: p.r) if pairs else None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready record (``Calibration.timeseries.attrs["emg_crosstalk"]``, docs/emg.md).
+
+        Keys: ``checked`` (channels, check order), ``crosstalk`` and ``baseline`` (flagged
+        channels), ``floors`` (min/peak [1]), ``max_r`` (largest r per channel with a
+        neighbour), ``neighbours`` (the recorded neighbours of each checked channel),
+        ``pairs`` (every pair: ``channel``, ``neighbour``, ``window``, ``start_percent``,
+        ``end_percent`` [% GC], ``r``, ``flagged``), ``threshold``, ``floor_threshold``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> vl = np.exp(-((np.arange(100) / 100 - 0.1) / 0.05) ** 2)
+        >>> d = crosstalk_report({"rectus_femoris": 0.3 + vl, "vastus_lateralis": vl}).to_dict()
+        >>> d["crosstalk"], d["neighbours"], round(d["pairs"][0]["r"], 6)
+        (['rectus_femoris'], {'rectus_femoris': ['vastus_lateralis']}, 1.0)
+        """
+        neighbours: dict[str, list[str]] = {c: [] for c in self.floors}
+        for p in self.pairs:
+            if p.neighbour not in neighbours[p.channel]:
+                neighbours[p.channel].append(p.neighbour)
+        return {
+            "checked": list(self.floors),
+            "crosstalk": list(self.crosstalk),
+            "baseline": list(self.baseline),
+            "floors": {k: float(v) for k, v in self.floors.items()},
+            "max_r": {c: float(self.strongest(c).r) for c, nbs in neighbours.items() if nbs},
+            "neighbours": neighbours,
+            "pairs": [{"channel": p.channel, "neighbour": p.neighbour, "window": p.window,
+                       "start_percent": float(p.start), "end_percent": float(p.end), "r": float(p.r),
+                       "flagged": bool(p.flagged)} for p in self.pairs],
+            "threshold": float(self.threshold),
+            "floor_threshold": float(self.floor_threshold),
+        }
+
     def summary(self) -> str:
         """A few lines for the report: every pair's r, each floor, and the flags."""
         lines = [f"EMG crosstalk (flag: r > {self.threshold:g} with a neighbour in a window):"]
@@ -145,7 +187,8 @@ def crosstalk_report(
     ----------
     channels : mapping of str to array_like, shape (N,)
         *All* the gait's EMG envelopes on one cycle grid, including channels no model muscle
-        uses (vastus lateralis ...), any units, names as in the dataset.
+        uses (vastus lateralis ..., ``Gait.emg_auxiliary``), any units, names as in the
+        dataset. A window where a channel is flat forms no pair (r undefined).
     settings : EmgSettings, optional
         ``crosstalk_threshold``, ``crosstalk_windows`` (% GC) and ``floor_threshold``.
     checked : sequence of str, optional
@@ -198,6 +241,8 @@ def crosstalk_report(
                 continue
             for wname, lo, hi in s.crosstalk_windows:
                 sel = (pct >= lo) & (pct < hi) if hi < 100.0 else pct >= lo
+                if np.ptp(y[sel]) == 0 or np.ptp(data[nb][sel]) == 0:
+                    continue  # a flat window: r is undefined, no pair
                 r = float(np.corrcoef(y[sel], data[nb][sel])[0, 1])
                 hit = bool(r > s.crosstalk_threshold)
                 pairs.append(CrosstalkPair(c, nb, wname, lo, hi, r, hit))

@@ -375,6 +375,54 @@ def emg_envelope(channels: Sequence[np.ndarray], labels: Sequence[str]) -> np.nd
     return mean / mean.max()
 
 
+#: A key of ``Gait.emg_auxiliary`` (and the ``<name>`` of a CSV column ``emg_aux_<name>``).
+_CHANNEL_KEY_RE = re.compile(r"[a-z][a-z0-9_]*")
+
+
+def channel_key(name: str) -> str:
+    """A dataset's EMG channel name as a :attr:`Gait.emg_auxiliary` key: lower case, ``-``
+    and spaces as ``_``.
+
+    Examples
+    --------
+    >>> channel_key("Tensor-fasciae-latae")
+    'tensor_fasciae_latae'
+    """
+    return "_".join(str(name).strip().lower().replace("-", " ").split())
+
+
+def auxiliary_envelopes(channels: Mapping[str, np.ndarray], used: Sequence[str],
+                        taken: Sequence[str] = ()) -> dict[str, np.ndarray]:
+    """The EMG channels no model muscle uses as such, processed like a model channel.
+
+    Every channel of ``channels`` (dataset name -> values on the cycle grid) that is not mapped
+    alone to a model muscle (``used``: the single-channel mappings; the parts of a mean, e.g.
+    biceps femoris in the hamstrings, are kept) is clipped at 0 and scaled to peak 1
+    (:func:`emg_envelope`), under its :func:`channel_key`. Left out: a key in ``taken`` (the
+    gait's ``emg`` keys) or that is not a plain name, and a channel that is not finite or never
+    positive in the cycle: the auxiliary channels only feed the crosstalk check, they never make
+    a file unreadable.
+
+    Examples
+    --------
+    >>> aux = auxiliary_envelopes({"Rectus-femoris": np.ones(3), "Vastus-lateralis": np.array([0.0, 2.0, -1.0]),
+    ...                            "Soleus": np.zeros(3)}, used=["Rectus-femoris"])
+    >>> {k: v.tolist() for k, v in aux.items()}
+    {'vastus_lateralis': [0.0, 1.0, 0.0]}
+    """
+    out: dict[str, np.ndarray] = {}
+    skip, taken_keys = set(used), set(taken)
+    for name, values in channels.items():
+        v = np.asarray(values, dtype=float)
+        key = channel_key(name)
+        if name in skip or key in out or key in taken_keys or not _CHANNEL_KEY_RE.fullmatch(key):
+            continue
+        if v.size == 0 or not np.all(np.isfinite(v)) or not float(v.max()) > 0:
+            continue
+        out[key] = emg_envelope([v], [name])
+    return out
+
+
 def as_emg_map(emg_map: Mapping[str, str | Sequence[str]]) -> dict[str, tuple[str, ...]]:
     """``{muscle: column or [columns]}`` → ``{muscle: (columns, ...)}``; unknown muscles raise."""
     out = {}

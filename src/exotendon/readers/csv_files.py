@@ -29,7 +29,11 @@ from ._common import (
 from .plausibility import DIVIDED_BY_MASS, PER_KG_LABEL, check_moment, check_stride_time
 from .settings import DataSettings, emg_map_dict
 
-__all__ = ["read_csv_gait"]
+__all__ = ["read_csv_gait", "EMG_AUX_PREFIX"]
+
+#: Column-name prefix of an auxiliary EMG channel (``emg_aux_vastus_lateralis [1]``): an envelope
+#: in [0, 1] that no model muscle uses, kept in ``Gait.emg_auxiliary`` for the crosstalk check.
+EMG_AUX_PREFIX = "emg_aux_"
 
 
 def read_csv_gait(p: Path, settings: DataSettings) -> Gait:
@@ -38,6 +42,8 @@ def read_csv_gait(p: Path, settings: DataSettings) -> Gait:
     ``settings.mass`` and ``settings.reader.height`` override the file's ``# mass:`` /
     ``# height:``; ``settings.reader.stride_time`` must agree with ``# stride_time:``. Use
     :func:`exotendon.readers.read_gait`, which checks the arguments and dispatches here.
+    Columns ``emg_aux_<name> [1]`` (:data:`EMG_AUX_PREFIX`, values in [0, 1]) become
+    ``Gait.emg_auxiliary[<name>]``, the channels of the crosstalk check.
 
     Examples
     --------
@@ -152,7 +158,8 @@ def read_csv_gait(p: Path, settings: DataSettings) -> Gait:
         mapping = {m: (f"emg_{m}",) for m in MUSCLES if f"emg_{m}" in t.names}
         if "iliopsoas" not in mapping and "iliopsoas_pattern" in t.names:
             mapping["iliopsoas"] = ("iliopsoas_pattern",)
-        unknown = [n for n in t.names if n.startswith("emg_") and n[4:] not in MUSCLES]
+        unknown = [n for n in t.names if n.startswith("emg_") and not n.startswith(EMG_AUX_PREFIX)
+                   and n[4:] not in MUSCLES]
         if unknown:
             raise GaitDataError(
                 f"{p}: column {unknown[0]!r} names no known muscle; expected emg_<muscle> with {MUSCLES}"
@@ -178,12 +185,25 @@ def read_csv_gait(p: Path, settings: DataSettings) -> Gait:
             else f"column {' + '.join(cols)} of {p.name}"
         )
         source[muscle] = t.metadata.get(f"emg_source.{muscle}", default) if emg_map is None else default
+    aux = {}
+    for c in t.names:
+        if c.startswith(EMG_AUX_PREFIX):
+            ch = t.column(c)[rows]
+            if norm_unit(units[c]) not in ("", "1") or ch.min() < -EMG_TOL or ch.max() > 1 + EMG_TOL:
+                raise GaitDataError(
+                    f"{p}: column {c!r} [{units[c]}] spans {ch.min():.4g} to {ch.max():.4g}; expected an "
+                    f"auxiliary EMG envelope in [0, 1] with unit [1]"
+                )
+            aux[c[len(EMG_AUX_PREFIX):]] = ch
     values = np.stack([hip, knee, hip_m] + ([knee_m] if knee_m is not None else []) + [emg[m] for m in emg])
     out = periodic_resample(phase, values, n_samples)
     k = 4 if knee_m is not None else 3
     provenance = t.metadata.get("provenance", f"read from {p.name}")
     if out.shape[-1] != phase.size or not np.allclose(phase, cycle_grid(n_samples), atol=1e-12):
         provenance += f" | resampled from {phase.size} to {n_samples} samples (periodic cubic spline)"
+    if aux:  # resampled apart, so the model channels' numbers do not depend on them
+        a = periodic_resample(phase, np.stack(list(aux.values())), n_samples)
+        aux = {k: np.clip(a[i], 0.0, 1.0) for i, k in enumerate(aux)}
     return Gait(
         cycle_grid(n_samples),
         stride,
@@ -196,5 +216,6 @@ def read_csv_gait(p: Path, settings: DataSettings) -> Gait:
         mass=mass,
         height=height,
         provenance=provenance,
+        emg_auxiliary=aux,
     )
 

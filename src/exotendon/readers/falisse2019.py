@@ -12,7 +12,7 @@ import numpy as np
 from ..errors import GaitDataError
 from ..gait import MIN_SAMPLES, Gait, periodic_resample
 from ..numerics import cycle_grid
-from ._common import angle_to_rad, as_emg_map, check_finite, emg_envelope, require_file
+from ._common import angle_to_rad, as_emg_map, auxiliary_envelopes, check_finite, emg_envelope, require_file
 from .plausibility import DIVIDED_BY_MASS, check_moment, check_stride_time
 from .settings import DataSettings, emg_map_dict
 
@@ -46,7 +46,10 @@ def read_falisse2019(p: Path, settings: DataSettings) -> Gait:
     stride time are known: :data:`FALISSE2019_SUBJECT1_MASS`,
     :data:`FALISSE2019_SUBJECT1_STRIDE_TIME`; other subjects need ``mass`` and
     ``reader.stride_time``). The knee coordinate is gait2392's (negative = flexion) unless
-    ``reader.knee_sign`` says otherwise. Use :func:`exotendon.readers.read_gait`.
+    ``reader.knee_sign`` says otherwise. The EMG channels not mapped alone to a model muscle
+    (vastus lateralis, gluteus medius, the two hamstrings channels …) are kept, processed the
+    same way, in ``Gait.emg_auxiliary`` for the crosstalk check. Use
+    :func:`exotendon.readers.read_gait`.
 
     Examples
     --------
@@ -55,6 +58,8 @@ def read_falisse2019(p: Path, settings: DataSettings) -> Gait:
     >>> g = read_falisse2019(shared_data / "falisse2019_subject1" / "ExperimentalData.mat", DataSettings())
     >>> g.mass, g.stride_time
     (62.0, 1.05)
+    >>> "vastus_lateralis" in g.emg_auxiliary
+    True
     """
     import scipy.io
 
@@ -123,7 +128,7 @@ def read_falisse2019(p: Path, settings: DataSettings) -> Gait:
     check_moment(p, f"Torques.{subject} knee_angle", knee_m, source=DIVIDED_BY_MASS, mass=mass, joint="knee")
 
     mapping = dict(FALISSE2019_EMG_MAP) if emg_map is None else as_emg_map(emg_map)
-    emg, source = {}, {}
+    emg, source, aux = {}, {}, {}
     if mapping:
         em = field(field(E, "EMG", "ExperimentalData"), subject, "ExperimentalData.EMG")
         e_cols = [str(c) for c in np.atleast_1d(em.colheaders)]
@@ -145,6 +150,9 @@ def read_falisse2019(p: Path, settings: DataSettings) -> Gait:
                 f"measured: falisse2019 {subject} EMG (mean of trials) {how}; "
                 f"amplitude unknown, shape/timing only"
             )
+        # the other channels (vasti, gluteus medius ...) for the crosstalk check only
+        singles = [cols[0] for cols in mapping.values() if len(cols) == 1]
+        aux = auxiliary_envelopes({c: e_mean[:, i] for i, c in enumerate(e_cols)}, singles, taken=list(emg))
     phase = np.arange(n_rows) / n_rows  # samples 0…99 % GC, sample 0 = right heel strike
     values = np.stack([hip, knee, hip_m, knee_m] + [emg[m] for m in emg])
     out = periodic_resample(phase, values, n_samples)
@@ -154,9 +162,12 @@ def read_falisse2019(p: Path, settings: DataSettings) -> Gait:
     )
     if n_samples != n_rows:
         provenance += f" | resampled from {n_rows} to {n_samples} samples (periodic cubic spline)"
+    if aux:  # resampled apart, so the model channels' numbers do not depend on them
+        a = periodic_resample(phase, np.stack(list(aux.values())), n_samples)
+        aux = {k: np.clip(a[i], 0.0, 1.0) for i, k in enumerate(aux)}
     return Gait(
         cycle_grid(n_samples), stride_time, out[0], out[1], out[2], out[3],
         emg={m: np.clip(out[4 + i], 0.0, 1.0) for i, m in enumerate(emg)},
-        emg_source=source, mass=mass, height=height, provenance=provenance,
+        emg_source=source, mass=mass, height=height, provenance=provenance, emg_auxiliary=aux,
     )
 

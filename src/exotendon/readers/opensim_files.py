@@ -22,6 +22,7 @@ from ._common import (
     Table,
     angle_to_rad,
     as_emg_map,
+    auxiliary_envelopes,
     check_finite,
     check_increasing,
     checked_window,
@@ -33,7 +34,8 @@ from ._common import (
 from .plausibility import DIVIDED_BY_MASS, check_moment, check_stride_time
 from .settings import DataSettings, emg_map_dict
 
-__all__ = ["OpenSimFiles", "read_opensim", "read_emg_window", "table_time", "table_columns", "OPENSIM_EMG_MAP"]
+__all__ = ["OpenSimFiles", "read_opensim", "read_emg_window", "read_emg_channels", "table_time", "table_columns",
+           "OPENSIM_EMG_MAP"]
 
 #: EMG channels used per muscle in OpenSim EMG files (rajagopal2016 naming). Hamstrings = mean of
 #: medial_hamstrings and biceps_femoris, each first scaled to peak 1 within the cycle.
@@ -110,6 +112,25 @@ def read_emg_window(
     label: str,
 ) -> tuple[dict[str, np.ndarray], dict[str, str]]:
     """EMG channels over one window on the grid: clipped at 0, scaled to peak 1 in the cycle."""
+    emg, source, _ = read_emg_channels(emg_path, t_start, t_end, emg_map, n_samples, label)
+    return emg, source
+
+
+def read_emg_channels(
+    emg_path: str | Path,
+    t_start: float,
+    t_end: float,
+    emg_map: Mapping[str, str | Sequence[str]] | None,
+    n_samples: int,
+    label: str,
+) -> tuple[dict[str, np.ndarray], dict[str, str], dict[str, np.ndarray]]:
+    """:func:`read_emg_window` and the file's other channels: ``(emg, emg_source, auxiliary)``.
+
+    ``auxiliary`` holds every column that is not mapped alone to a model muscle (vastus
+    lateralis, gluteus medius, the hamstrings' parts …), over the same window, processed the
+    same way (clipped at 0, scaled to peak 1 within the cycle), keyed by the lower-case column
+    name: the ``Gait.emg_auxiliary`` of the crosstalk check.
+    """
     table = read_sto(emg_path, "EMG file")
     time = table_time(table)
     if emg_map is None:
@@ -126,7 +147,20 @@ def read_emg_window(
         source[muscle] = (
             f"measured: {label} {how}, {t_start:g}-{t_end:g} s, clipped at 0, scaled to peak 1 within the cycle"
         )
-    return emg, source
+    singles = [cols[0] for cols in mapping.values() if len(cols) == 1]
+    others = [n for n in table.names if n != "time" and n not in singles]
+    aux: dict[str, np.ndarray] = {}
+    if others:
+        raw = np.stack([table.column(n) for n in others])
+        finite = np.all(np.isfinite(raw), axis=1)  # a channel with a gap is left out, never an error
+        kept, chans = [n for n, ok in zip(others, finite) if ok], []
+        try:
+            if kept:
+                chans = window_samples(table.path, time, raw[finite], t_start, t_end, phase, what="EMG cycle window")
+        except GaitDataError:  # a window the file does not cover: no auxiliary channels (the model ones raise)
+            kept = []
+        aux = auxiliary_envelopes(dict(zip(kept, chans)), singles, taken=list(emg))
+    return emg, source, aux
 
 
 def read_opensim(files: OpenSimFiles, settings: DataSettings) -> Gait:
@@ -134,8 +168,9 @@ def read_opensim(files: OpenSimFiles, settings: DataSettings) -> Gait:
 
     The cycle is ``settings.window`` (heel-strike times [s]; None: the whole file), moments
     are divided by ``settings.mass`` (required), the leg is ``settings.reader.side`` and the
-    knee sign is detected from the data unless ``settings.reader.knee_sign`` is given. Use
-    :func:`exotendon.readers.read_gait`.
+    knee sign is detected from the data unless ``settings.reader.knee_sign`` is given. The EMG
+    file's columns not mapped alone to a model muscle go to ``Gait.emg_auxiliary``
+    (:func:`read_emg_channels`). Use :func:`exotendon.readers.read_gait`.
 
     Examples
     --------
@@ -188,9 +223,9 @@ def read_opensim(files: OpenSimFiles, settings: DataSettings) -> Gait:
                       else f"the whole file {t0:g}-{t1:g} s, no window given")
     for name, values, joint in zip(m_names, mom, ("hip", "knee")):
         check_moment(moments.path, name, values, source=DIVIDED_BY_MASS, mass=mass, joint=joint)
-    emg, source = ({}, {})
+    emg, source, aux = ({}, {}, {})
     if files.emg is not None:
-        emg, source = read_emg_window(files.emg, t0, t1, emg_map, n_samples, Path(files.emg).name)
+        emg, source, aux = read_emg_channels(files.emg, t0, t1, emg_map, n_samples, Path(files.emg).name)
     provenance = (
         f"OpenSim files {Path(files.coordinates).name}"
         + (f" + {Path(files.moments).name}" if files.moments is not None else "")
@@ -199,6 +234,6 @@ def read_opensim(files: OpenSimFiles, settings: DataSettings) -> Gait:
     )
     return Gait(
         phase, t1 - t0, ang[0], sign * ang[1], mom[0], sign * mom[1] if len(m_names) > 1 else None,
-        emg=emg, emg_source=source, mass=mass, height=height, provenance=provenance,
+        emg=emg, emg_source=source, mass=mass, height=height, provenance=provenance, emg_auxiliary=aux,
     )
 

@@ -12,7 +12,7 @@ from ..errors import GaitDataError
 from ..gait import MIN_SAMPLES, Gait
 from ..numerics import cycle_grid
 from ._common import angle_to_rad, read_sto, window_samples
-from .opensim_files import read_emg_window, table_columns, table_time
+from .opensim_files import read_emg_channels, table_columns, table_time
 
 __all__ = [
     "read_rajagopal2016",
@@ -51,7 +51,8 @@ def read_rajagopal2016(
     the second cycle. The step between the cycles (second − first) at ``blend[0]`` and its
     largest magnitude over the blend are written into ``provenance``. EMG (rectus femoris,
     gluteus maximus, hamstrings = mean of medial_hamstrings and biceps_femoris) is taken over
-    0.2505–1.395 s without stitching, clipped at 0 and scaled to peak 1 within the cycle.
+    0.2505–1.395 s without stitching, clipped at 0 and scaled to peak 1 within the cycle; the
+    other channels (vastus lateralis, gluteus medius …) the same way into ``emg_auxiliary``.
     Mass 85.07 kg, height 1.829 m, walker_knee (knee flexion positive).
 
     Parameters
@@ -131,10 +132,10 @@ def read_rajagopal2016(
         f"largest over the blend: {step_max[0] * deg:+.2f} deg, {step_max[1] * deg:+.2f} deg, "
         f"{step_max[2]:+.3f} N*m/kg, {step_max[3]:+.3f} N*m/kg"
     )
-    emg, source = {}, {}
+    emg, source, aux = {}, {}, {}
     emg_file = folder / "electromyography.sto"
     if emg_file.is_file() or emg_map is not None:
-        emg, source = read_emg_window(emg_file, hs0, hs1, emg_map, n, "rajagopal2016 electromyography.sto")
+        emg, source, aux = read_emg_channels(emg_file, hs0, hs1, emg_map, n, "rajagopal2016 electromyography.sto")
     provenance = (
         "Rajagopal et al. 2016 (IEEE TBME 63:2068) walking trial via opensim-core example3DWalking "
         f"(Apache-2.0), right leg, heel strikes {hs0:g} and {hs1:g} s, stride {stride:.5g} s; " + seam
@@ -142,6 +143,6 @@ def read_rajagopal2016(
     return Gait(
         phase, stride, stitched[0], stitched[1], stitched[2], stitched[3],
         emg=emg, emg_source=source, mass=RAJAGOPAL2016_MASS, height=RAJAGOPAL2016_HEIGHT,
-        provenance=provenance,
+        provenance=provenance, emg_auxiliary=aux,
     )
 

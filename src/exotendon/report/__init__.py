@@ -8,7 +8,9 @@ reported numbers (docs/report.md).
   time series, design map) as the page's JSON data, decimated to a byte budget;
 - :mod:`~exotendon.report.page`: :func:`render_report`, the page (script and style are the
   package data files ``report/assets/report.js`` and ``report.css``, inlined);
-- :mod:`~exotendon.report.sections`: the extension point for extra static sections.
+- :mod:`~exotendon.report.sections`: the extension point for extra static sections;
+- :mod:`~exotendon.report.emg_flags`: the EMG channel flags (summary ``emg_flags``, the CLI's
+  line, the report's section).
 
 Examples
 --------
@@ -19,6 +21,7 @@ Examples
 
 from __future__ import annotations
 
+from .emg_flags import emg_flags_block, emg_flags_line
 from .page import DEFAULT_TITLE, REPORT_CSP, Section, html_table, render_report
 from .payload import DEFAULT_MAX_PAYLOAD_BYTES, PAYLOAD_FORMAT, decode, payload_json, report_payload
 from .sections import SECTION_BUILDERS, extra_sections
@@ -46,5 +49,5 @@ __all__ = [
     "paper_reference", "build_summary", "summary_rows", "SUMMARY_CSV_COLUMNS", "summary_csv_columns",
     "parameter_rows", "summary_json_text", "render_report", "Section", "html_table", "REPORT_CSP", "DEFAULT_TITLE",
     "report_payload", "payload_json", "decode", "PAYLOAD_FORMAT", "DEFAULT_MAX_PAYLOAD_BYTES",
-    "SECTION_BUILDERS", "extra_sections",
+    "SECTION_BUILDERS", "extra_sections", "emg_flags_block", "emg_flags_line",
 ]

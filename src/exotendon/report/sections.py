@@ -21,12 +21,14 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional, Sequence
 
 import html
 
+from .emg_flags import emg_flags_section
 from .page import Section, html_table
 
 if TYPE_CHECKING:  # pragma: no cover
     import xarray as xr
 
-__all__ = ["SectionBuilder", "SECTION_BUILDERS", "extra_sections", "metabolic_models_section", "uncertainty_builder"]
+__all__ = ["SectionBuilder", "SECTION_BUILDERS", "extra_sections", "metabolic_models_section", "uncertainty_builder",
+           "emg_flags_section"]
 
 #: ``(sweep, summary, timeseries) -> Section | None``.
 SectionBuilder = Callable[["xr.Dataset", Mapping[str, Any], Optional["xr.Dataset"]], Optional[Section]]
@@ -90,8 +92,9 @@ def uncertainty_builder(sweep: Any, summary: Mapping[str, Any], timeseries: Any 
     return Section(UNCERTAINTY_TITLE, body.replace(f"<h2>{UNCERTAINTY_TITLE}</h2>", "", 1))
 
 
-#: The builders of every study report, in page order.
-SECTION_BUILDERS: tuple[SectionBuilder, ...] = (metabolic_models_section, uncertainty_builder)
+#: The builders of every study report, in page order (the EMG flags first: right after the fit
+#: metrics and the EMG note of the calibration).
+SECTION_BUILDERS: tuple[SectionBuilder, ...] = (emg_flags_section, metabolic_models_section, uncertainty_builder)
 
 
 def extra_sections(sweep: "xr.Dataset", summary: Mapping[str, Any], timeseries: "xr.Dataset | None" = None, *,

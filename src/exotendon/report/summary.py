@@ -15,7 +15,8 @@ optimum, between grid points), ``optimal_stiffness_grid_nm_per_rad`` (best grid 
 ``optimal_metabolic_energy_j``, ``metabolic_change_percent`` (at the optimum vs J = 0),
 ``stiffness_grid_nm_per_rad.{start, stop, step, n}``, ``feasible_fraction``,
 ``optimal_feasible_fraction`` (share of samples feasible at the optimum; None for a sweep
-without it), ``paper.{…}``,
+without it), ``emg_used``, ``emg_flags.{checked, flagged, crosstalk, baseline, floors,
+neighbours, threshold, floor_threshold}`` (None without an EMG check), ``paper.{…}``,
 ``data.{provenance, source, stride_time_s, subject_mass_kg}``, ``settings.{…}``.
 
 Examples
@@ -36,6 +37,7 @@ import numpy as np
 
 from .._json import to_jsonable
 from ..names import MUSCLES
+from .emg_flags import emg_flags_block
 
 if TYPE_CHECKING:  # pragma: no cover
     import xarray as xr
@@ -155,7 +157,8 @@ def build_summary(
         ``activation_r2``/``_pearson_r2``/``_rmse`` by muscle, ``metabolic_energy``,
         ``metabolic_rate``). Missing values are written as null.
     timeseries : xarray.Dataset, optional
-        Calibration time series, for the test activation source of each muscle.
+        Calibration time series, for the test activation source of each muscle and the EMG
+        channel flags (``attrs["emg_crosstalk"]``, :func:`exotendon.report.emg_flags.emg_flags_block`).
     settings : mapping, optional
         The run configuration (``RunConfig.to_dict()``).
     data : mapping, optional
@@ -232,6 +235,7 @@ def build_summary(
             else None
         ),
         "emg_used": None if _metric(metrics, "emg_used") is None else bool(_metric(metrics, "emg_used")),
+        "emg_flags": emg_flags_block(timeseries),  # crosstalk / baseline flags (None: no EMG check)
         "metabolic_models": _metabolic_models(sweep),  # issue 14 ({} without the comparison)
         "paper": paper_reference(),
         "data": dict(data or {"provenance": str(sweep.attrs.get("provenance", ""))}),
