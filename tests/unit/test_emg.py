@@ -224,6 +224,30 @@ def test_crosstalk_flags_a_copy_of_the_neighbour_and_a_high_floor():
         crosstalk_report({"rectus_femoris": vl, "vastus_lateralis": vl[:50]})
 
 
+def test_crosstalk_record_names_each_pair_and_a_flat_window_forms_none():
+    vl = np.exp(-((PHASE - 0.1) / 0.05) ** 2)
+    own = np.exp(-((PHASE - 0.65) / 0.05) ** 2)
+    swing_only = np.where(PHASE >= 0.6, own, 0.0)  # flat (0) through stance 0-60 %
+    rep = crosstalk_report({"Rectus-femoris": own + 0.8 * vl, "Vastus-lateralis": vl, "vastus_medius": swing_only,
+                            "gluteus_maximus": 0.5 + own}, checked=["Rectus-femoris", "gluteus_maximus"])
+    d = rep.to_dict()
+    assert d["checked"] == ["rectus_femoris", "gluteus_maximus"]
+    assert d["crosstalk"] == ["rectus_femoris"] and d["baseline"] == ["gluteus_maximus"]
+    # vastus medialis (the dataset's "vastus_medius") is flat in stance: r is undefined there, no pair
+    assert [(p["neighbour"], p["window"]) for p in d["pairs"]] == [
+        ("vastus_lateralis", "cycle"), ("vastus_lateralis", "stance"), ("vastus_medialis", "cycle")]
+    assert d["neighbours"] == {"rectus_femoris": ["vastus_lateralis", "vastus_medialis"], "gluteus_maximus": []}
+    stance = d["pairs"][1]
+    assert stance["start_percent"] == 0.0 and stance["end_percent"] == 60.0 and stance["flagged"] is True
+    assert stance["r"] == pytest.approx(np.corrcoef((own + 0.8 * vl)[:60], vl[:60])[0, 1], abs=1e-12)
+    best = rep.strongest("Rectus-femoris")
+    assert best.r == max(p["r"] for p in d["pairs"]) and d["max_r"] == {"rectus_femoris": best.r}
+    assert rep.strongest("gluteus_maximus") is None
+    import json
+
+    assert json.loads(json.dumps(d)) == d  # JSON-ready
+
+
 def test_first_order_refuses_a_grid_it_cannot_solve_and_bad_time_constants():
     with pytest.raises(ParameterError, match=r"expected cycle_time_s / tau <= 600"):
         first_order_dynamics(np.zeros((1, N)), 0.001, 0.05, 1.0)

@@ -641,3 +641,114 @@ def test_load_data_and_read_gait_with_settings(tmp_path):
     keywords = [p for p in inspect.signature(read_gait).parameters.values()
                 if p.kind is inspect.Parameter.KEYWORD_ONLY]
     assert len(keywords) <= 8
+
+
+# --------------------------------------------------------------------------------------
+# auxiliary EMG (the channels of the crosstalk check, docs/emg.md)
+# --------------------------------------------------------------------------------------
+
+
+def burst(p, at=0.1, width=0.05):
+    """A periodic Gaussian burst in [0, 1] peaking (1) at phase ``at``."""
+    d = (np.asarray(p) - at + 0.5) % 1.0 - 0.5
+    return np.exp(-((d / width) ** 2))
+
+
+def test_auxiliary_emg_is_checked_read_only_and_carried_along():
+    p = cycle_grid(100)
+    vl = burst(p)
+    g = synthetic(emg_auxiliary={"vastus_lateralis": vl})
+    assert list(g.emg_auxiliary) == ["vastus_lateralis"] and not g.emg_auxiliary["vastus_lateralis"].flags.writeable
+    with pytest.raises(TypeError):
+        g.emg_auxiliary["x"] = vl  # a read-only mapping
+    assert g == synthetic(emg_auxiliary={"vastus_lateralis": vl.copy()})
+    assert g != synthetic() and g != synthetic(emg_auxiliary={"vastus_lateralis": vl * 0.5})
+    assert synthetic().emg_auxiliary == {}
+    # resampling carries it (spline of a smooth burst: close to the analytic curve), in [0, 1]
+    r = g.resample(200)
+    exact = burst(cycle_grid(200))
+    np.testing.assert_allclose(r.emg_auxiliary["vastus_lateralis"], exact, atol=5e-3)
+    assert r.emg_auxiliary["vastus_lateralis"].min() >= 0.0
+    # the model channels resample as they did without it (resampled apart)
+    np.testing.assert_array_equal(r.emg["rectus_femoris"], synthetic().resample(200).emg["rectus_femoris"])
+    ds = g.to_dataset()
+    assert ds["emg_auxiliary"].dims == ("channel", "cycle") and ds["emg_auxiliary"].attrs["units"] == "1"
+    assert list(ds["channel"].values) == ["vastus_lateralis"]
+    assert "emg auxiliary (crosstalk check only): vastus_lateralis" in g.summary()
+
+
+@pytest.mark.parametrize("aux, fragment", [
+    ({"Vastus-lateralis": np.full(100, 0.5)}, "lower-case channel name"),
+    ({"rectus_femoris": np.full(100, 0.5)}, "which Gait.emg has too"),
+    ({"vastus_lateralis": np.full(100, 1.5)}, r"expected values in \[0, 1\]"),
+    ({"vastus_lateralis": np.full(50, 0.5)}, r"shape \(50,\)"),
+    ({"vastus_lateralis": np.full(100, np.nan)}, "non-finite"),
+])
+def test_auxiliary_emg_rejects_bad_channels(aux, fragment):
+    with pytest.raises(GaitDataError, match=fragment):
+        synthetic(emg_auxiliary=aux)
+
+
+def test_csv_auxiliary_columns_are_read_and_round_trip(tmp_path):
+    p = cycle_grid(100)
+    vl = burst(p)
+    tfl = 0.5 * (1 + np.sin(TWO_PI * p))
+    rows = np.column_stack([csv_rows(), vl, tfl])
+    path = write_csv(tmp_path / "aux.csv", rows, HEADER + ["emg_aux_vastus_lateralis [1]", "emg_aux_tensor_fasciae_latae [1]"])
+    g = read_gait(path)
+    assert list(g.emg) == ["rectus_femoris"]  # the model channels are unchanged by the extra columns
+    assert list(g.emg_auxiliary) == ["vastus_lateralis", "tensor_fasciae_latae"]
+    np.testing.assert_allclose(g.emg_auxiliary["vastus_lateralis"], vl, atol=1e-9)
+    plain = read_gait(write_csv(tmp_path / "plain.csv", csv_rows(), HEADER))
+    assert plain.emg_auxiliary == {}
+    np.testing.assert_array_equal(plain.emg["rectus_femoris"], g.emg["rectus_femoris"])
+    np.testing.assert_array_equal(plain.hip_moment, g.hip_moment)
+    back = read_gait(g.to_csv(tmp_path / "back.csv"))
+    assert "emg_aux_tensor_fasciae_latae [1]" in (tmp_path / "back.csv").read_text()
+    np.testing.assert_allclose(back.emg_auxiliary["tensor_fasciae_latae"], tfl, atol=1e-8)
+    # with an emg_map the auxiliary columns are still read; resampled onto another grid too
+    half = read_gait(path, emg_map={"rectus_femoris": "emg_rectus_femoris"}, n_samples=50)
+    assert list(half.emg_auxiliary) == ["vastus_lateralis", "tensor_fasciae_latae"]
+    np.testing.assert_allclose(half.emg_auxiliary["tensor_fasciae_latae"], 0.5 * (1 + np.sin(TWO_PI * cycle_grid(50))),
+                               atol=1e-6)
+
+
+@pytest.mark.parametrize("unit, scale, fragment", [("1", 2.0, r"spans \S+ to 2;"), ("mV", 1.0, r"\[mV\]")])
+def test_csv_auxiliary_column_must_be_a_unit_envelope(tmp_path, unit, scale, fragment):
+    vl = scale * burst(cycle_grid(100))
+    path = write_csv(tmp_path / "bad.csv", np.column_stack([csv_rows(), vl]), HEADER + [f"emg_aux_vastus_lateralis [{unit}]"])
+    with pytest.raises(GaitDataError, match=r"bad\.csv: column 'emg_aux_vastus_lateralis'.*" + fragment):
+        read_gait(path)
+
+
+def test_opensim_emg_file_keeps_the_unmapped_channels(tmp_path):
+    files, mass = opensim_trial(tmp_path)
+    te = np.arange(0.0, 1.8, 0.0005)
+    phe = (te - T0) / (T1 - T0)
+    emg = {"time": te, "rectus_femoris": 0.3 * emg_fn(phe) - 0.01, "gluteus_maximus": 0.2 + 0.1 * np.cos(TWO_PI * phe),
+           "vastus_lateralis": 0.4 * emg_fn(phe) - 0.02, "soleus": np.full(te.size, np.nan), "flat": 0 * te}
+    files["emg"] = write_sto(tmp_path / "emg.sto", emg, "no", "Electromyography")
+    g = read_gait(files, window=(T0, T1), mass=mass)
+    assert list(g.emg) == ["rectus_femoris", "gluteus_maximus"]
+    # a channel with a gap, or never positive in the cycle, is left out (never an error)
+    assert list(g.emg_auxiliary) == ["vastus_lateralis"]
+    vl = np.clip(0.4 * emg_fn(g.phase) - 0.02, 0, None)
+    np.testing.assert_allclose(g.emg_auxiliary["vastus_lateralis"], vl / vl.max(), atol=1e-7)
+    # the model channels are those of a file without the extra columns
+    files2, _ = opensim_trial(tmp_path / "..")
+    plain = read_gait(files2, window=(T0, T1), mass=mass)
+    np.testing.assert_array_equal(plain.emg["rectus_femoris"], g.emg["rectus_femoris"])
+    assert plain.emg_auxiliary == {}
+
+
+def test_default_gait_carries_the_rectus_femoris_neighbours():
+    g = load_gait()
+    assert list(g.emg_auxiliary) == ["vastus_lateralis", "vastus_medialis", "tensor_fasciae_latae"]
+    for k, v in g.emg_auxiliary.items():
+        assert v.min() >= 0.0 and v.max() == pytest.approx(1.0, abs=1e-8)  # clipped at 0, peak 1
+    from importlib.resources import files
+
+    text = files("exotendon").joinpath("data/default_gait.csv").read_text(encoding="utf-8")
+    assert "PROVENANCE of the emg_aux_ columns" in text
+    cols = next(ln for ln in text.splitlines() if not ln.startswith("#"))
+    assert cols.endswith("emg_aux_vastus_lateralis [1],emg_aux_vastus_medialis [1],emg_aux_tensor_fasciae_latae [1]")

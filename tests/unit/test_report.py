@@ -35,12 +35,14 @@ SUMMARY_KEYS = {
     "feasible_fraction",
     "optimal_feasible_fraction",
     "emg_used",
+    "emg_flags",  # issue 11: the EMG channels flagged for crosstalk / baseline (None without an EMG check)
     "metabolic_models",  # issue 14: J* and the energy change under every metabolic model
     "paper",
     "data",
     "settings",
 }
 JOINT_KEYS = {"r2", "pearson_r2", "rmse_nm_per_kg"}
+EMG_FLAGS_KEYS = {"checked", "flagged", "crosstalk", "baseline", "floors", "neighbours", "threshold", "floor_threshold"}
 MUSCLE_KEYS = {"activation_r2", "activation_pearson_r2", "activation_rmse", "emg_pearson_r2", "emg_rmse",
                "test_activation_source"}
 
@@ -364,3 +366,78 @@ def test_assets_ship_as_package_data():
     js, css = root.joinpath("report.js").read_text(), root.joinpath("report.css").read_text()
     assert "exotendonReport" in js and "</script" not in js.lower()
     assert "@media print" in css
+
+
+# ----------------------------------------------------------------------------- EMG channel flags (issue 11)
+
+
+def _flag_record():
+    """A crosstalk record as Calibration.timeseries.attrs["emg_crosstalk"] holds it (CrosstalkReport.to_dict)."""
+    from exotendon.emg import crosstalk_report
+
+    phase = np.arange(100) / 100
+    vl = np.exp(-((phase - 0.1) / 0.05) ** 2)
+    own = np.exp(-((phase - 0.65) / 0.05) ** 2)
+    return crosstalk_report({"rectus_femoris": own + 0.8 * vl, "vastus_lateralis": vl, "gluteus_maximus": 0.5 + own,
+                             "hamstrings": own}, checked=["rectus_femoris", "gluteus_maximus", "hamstrings"]).to_dict()
+
+
+def test_summary_carries_the_emg_flags_of_the_calibration_record():
+    from exotendon.report.emg_flags import emg_flags_block
+
+    record = _flag_record()
+    ts = synthetic_timeseries()
+    ts.attrs["emg_crosstalk"] = json.dumps(record)
+    s = report.build_summary(synthetic_sweep(), metrics=Metrics(), timeseries=ts)
+    flags = s["emg_flags"]
+    assert set(flags) == EMG_FLAGS_KEYS
+    assert flags["checked"] == ["rectus_femoris", "gluteus_maximus", "hamstrings"]
+    assert flags["flagged"] == ["rectus_femoris", "gluteus_maximus"]
+    best = max((p for p in record["pairs"] if p["channel"] == "rectus_femoris"), key=lambda p: p["r"])
+    assert flags["crosstalk"] == {"rectus_femoris": {k: best[k] for k in
+                                                      ("neighbour", "r", "window", "start_percent", "end_percent")}}
+    assert flags["baseline"] == {"gluteus_maximus": pytest.approx(0.5 / 1.5, abs=1e-3)}
+    assert flags["neighbours"] == {"rectus_femoris": ["vastus_lateralis"], "gluteus_maximus": [], "hamstrings": []}
+    assert (flags["threshold"], flags["floor_threshold"]) == (0.8, 0.25)
+    json.dumps(s, allow_nan=False)
+    # no EMG ("{}", the EMG-free calibration), no record, or a record that is no JSON: null
+    for attrs in ({"emg_crosstalk": "{}"}, {}, {"emg_crosstalk": "not json"}):
+        ts.attrs.pop("emg_crosstalk", None)
+        ts.attrs.update(attrs)
+        assert report.build_summary(synthetic_sweep(), timeseries=ts)["emg_flags"] is None
+    assert emg_flags_block(None) is None
+    # nothing flagged: an empty flag set, and no line for the command line
+    quiet = {**record, "crosstalk": [], "baseline": []}
+    ts.attrs["emg_crosstalk"] = json.dumps(quiet)
+    calm = report.build_summary(synthetic_sweep(), timeseries=ts)
+    assert calm["emg_flags"]["flagged"] == [] and calm["emg_flags"]["crosstalk"] == {}
+    assert report.emg_flags_line(calm) == "" and report.emg_flags_line({}) == ""
+
+
+def test_cli_line_names_each_flag_once():
+    ts = synthetic_timeseries()
+    ts.attrs["emg_crosstalk"] = json.dumps(_flag_record())
+    line = report.emg_flags_line(report.build_summary(synthetic_sweep(), timeseries=ts))
+    assert "\n" not in line and line.startswith("EMG flags: rectus_femoris follows vastus_lateralis (r = ")
+    assert "gluteus_maximus never falls below 33 % of its peak (baseline)" in line
+    assert line.count("rectus_femoris") == 1 and "hamstrings" not in line
+
+
+def test_report_page_shows_the_emg_flags_after_the_fit_metrics():
+    sw = synthetic_sweep()
+    ts = synthetic_timeseries()
+    ts.attrs["emg_crosstalk"] = json.dumps(_flag_record())
+    summary = report.build_summary(sw, timeseries=ts)
+    sections = report.extra_sections(sw, summary, ts)
+    assert [s.title for s in sections] == ["EMG channel flags: crosstalk and baseline"]
+    text = report.render_report(summary, {}, parameters=[], sections=sections)
+    assert text.index("Fit metrics") < text.index("EMG channel flags") < text.index(">Parameters<")
+    r = summary["emg_flags"]["crosstalk"]["rectus_femoris"]["r"]
+    assert "<b>Flagged: rectus_femoris, gluteus_maximus.</b>" in text
+    assert f"yes: vastus_lateralis, r = {r:.2f} (stance 0–60 % GC)" in text
+    assert "not checked: no recorded neighbour" in text  # gluteus maximus and hamstrings: none recorded
+    # a study without an EMG check has no such section
+    ts.attrs["emg_crosstalk"] = "{}"
+    plain = report.build_summary(sw, timeseries=ts)
+    assert report.extra_sections(sw, plain, ts) == []
+    assert "EMG channel flags" not in report.render_report(plain, {}, parameters=[])

@@ -138,3 +138,73 @@ def test_read_results_names_a_file_that_is_not_a_results_file(tmp_path):
     xr.Dataset({"x": ("a", [1.0])}).to_netcdf(tmp_path / "other.nc")
     with pytest.raises(StudyFileError, match="no variable total_metabolic_energy"):
         read_results(tmp_path / "other.nc")
+
+
+# ----------------------------------------------------------------------------- EMG channel flags (issue 11)
+#: docs/emg.md, "Findings on the shared datasets": falisse2019 subject1 rectus femoris against its
+#: neighbours (r over the cycle and over stance 0-60 % GC) and the floors (min/peak), to ±0.01 (the
+#: table's two decimals; the default cycle stores the envelopes to 1e-8).
+RF_VL_R = {"cycle": 0.81, "stance": 0.92}
+RF_VM_STANCE_R = 0.90
+FLOORS = {"rectus_femoris": 0.15, "gluteus_maximus": 0.40}
+R_TOL = 0.01
+
+
+def test_default_calibration_flags_rectus_femoris_as_vastus_crosstalk(default_calibration):
+    from exotendon.emg import crosstalk_report
+
+    record = json.loads(default_calibration.timeseries.attrs["emg_crosstalk"])
+    assert record["checked"] == ["rectus_femoris", "gluteus_maximus", "hamstrings"]  # not the iliopsoas pattern
+    assert record["crosstalk"] == ["rectus_femoris"] and record["baseline"] == ["gluteus_maximus"]
+    r = {(p["neighbour"], p["window"]): p["r"] for p in record["pairs"] if p["channel"] == "rectus_femoris"}
+    for window, expected in RF_VL_R.items():
+        assert r[("vastus_lateralis", window)] == pytest.approx(expected, abs=R_TOL)
+    assert r[("vastus_medialis", "stance")] == pytest.approx(RF_VM_STANCE_R, abs=R_TOL)
+    assert r[("tensor_fasciae_latae", "stance")] < 0.8  # not every neighbour follows it
+    for channel, floor in FLOORS.items():
+        assert record["floors"][channel] == pytest.approx(floor, abs=R_TOL)
+    # the record is the check of the gait's own channels (model + auxiliary), nothing else
+    gait = default_calibration.gait
+    again = crosstalk_report({**gait.emg_auxiliary, **gait.emg}, checked=record["checked"]).to_dict()
+    assert again == record
+
+
+def test_study_summary_and_report_carry_the_flags(default_calibration, default_sweep, tmp_path):
+    from exotendon.report import emg_flags_line
+
+    settings = StudySettings().with_overrides(out=str(tmp_path / "out"))
+    study = Study.from_results(default_calibration, default_sweep, settings)
+    flags = study.summary["emg_flags"]
+    assert flags["flagged"] == ["rectus_femoris", "gluteus_maximus"]
+    pair = flags["crosstalk"]["rectus_femoris"]
+    assert pair["neighbour"] == "vastus_lateralis" and pair["window"] == "stance"
+    assert pair["r"] == pytest.approx(RF_VL_R["stance"], abs=R_TOL)
+    assert flags["baseline"]["gluteus_maximus"] == pytest.approx(FLOORS["gluteus_maximus"], abs=R_TOL)
+    assert flags["neighbours"]["rectus_femoris"] == ["vastus_lateralis", "vastus_medialis", "tensor_fasciae_latae"]
+    assert emg_flags_line(study.summary).startswith("EMG flags: rectus_femoris follows vastus_lateralis (r = 0.92")
+    study.save()
+    on_disk = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert on_disk["emg_flags"] == json.loads(json.dumps(flags))
+    page = (tmp_path / "out" / "report.html").read_text()
+    assert "EMG channel flags: crosstalk and baseline" in page and "yes: vastus_lateralis, r = 0.92" in page
+
+
+def test_a_trial_without_neighbour_channels_has_an_empty_crosstalk_set_and_the_same_model(default_gait):
+    import dataclasses
+
+    from exotendon.calibration import CalibrationSettings, calibrate
+    from exotendon.report.emg_flags import flags_from_record
+
+    bare = dataclasses.replace(default_gait, emg_auxiliary={})
+    short = CalibrationSettings(popsize=6, maxiter=8)
+    with_aux, without = calibrate(default_gait, short), calibrate(bare, short)
+    record = json.loads(without.timeseries.attrs["emg_crosstalk"])
+    assert record["crosstalk"] == [] and record["pairs"] == []
+    assert record["neighbours"] == {c: [] for c in record["checked"]}
+    block = flags_from_record(record)
+    assert block["crosstalk"] == {} and block["flagged"] == ["gluteus_maximus"]  # its floor still shows
+    # the auxiliary channels feed the check only: the calibration is the same to the last bit
+    assert with_aux.step_h == without.step_h and with_aux.metrics == without.metrics
+    for name in with_aux.timeseries.data_vars:
+        np.testing.assert_array_equal(with_aux.timeseries[name].values, without.timeseries[name].values, err_msg=name)
+    assert json.loads(with_aux.timeseries.attrs["emg_crosstalk"])["crosstalk"] == ["rectus_femoris"]
