@@ -1,9 +1,9 @@
 """Validation of exotendon.emg on the two shared datasets (docs/emg.md reports these numbers).
 
-The gait readers keep only the channels mapped to model muscles (Gait.emg has the four muscle
-keys), so the crosstalk check reads *all* channels here: falisse2019's 14 mean envelopes on
-its 0-99 % grid, rajagopal2016's 10 envelopes over the cycle 0.2505-1.395 s (heel strikes of
-exotendon.readers), linearly interpolated on a 100-sample grid.
+The first tests read *all* channels from the files themselves: falisse2019's 14 mean envelopes
+on its 0-99 % grid, rajagopal2016's 10 envelopes over the cycle 0.2505-1.395 s (heel strikes of
+exotendon.readers), linearly interpolated on a 100-sample grid. The last ones check that the
+readers' Gait.emg_auxiliary (the unmapped channels) gives the same flags in a calibration.
 """
 
 from __future__ import annotations
@@ -84,3 +84,64 @@ def test_processed_envelopes_are_in_unit_interval_and_reach_zero(dataset, baseli
           "after", dict(zip(mapped, e.min(axis=1).round(3))))
     a = emg_activations(raw, 1.05, s, muscles=list(mapped), delay=np.full((3, len(mapped)), 0.05))
     assert float(a.min()) >= 0.0 and float(a.max()) <= 1.0
+
+
+# ----------------------------------------------------------------------------- the readers' auxiliary EMG
+# The readers now keep the unmapped channels (Gait.emg_auxiliary), so the same flags come out of
+# a real calibration; the numbers are those of the tables above (docs/emg.md), to ±0.01.
+
+
+def test_falisse2019_reader_keeps_the_neighbour_channels(shared_data, falisse_channels):
+    from exotendon.readers import read_gait
+
+    g = read_gait(shared_data / "falisse2019_subject1" / "ExperimentalData.mat", kind="falisse2019")
+    assert list(g.emg) == ["rectus_femoris", "hamstrings"]
+    # every channel but the one mapped alone (Rectus-femoris); the hamstrings' two parts are kept
+    assert len(g.emg_auxiliary) == len(falisse_channels) - 1 and "rectus_femoris" not in g.emg_auxiliary
+    for name in ("Vastus-lateralis", "Vastus-medialis", "Tensor-fasciae-latae", "Gluteus-medialis",
+                 "Hamstrings-lateralis"):
+        raw = np.clip(falisse_channels[name], 0.0, None)
+        key = name.lower().replace("-", "_")
+        np.testing.assert_allclose(g.emg_auxiliary[key], raw / raw.max(), rtol=0, atol=1e-12)  # same grid: exact
+    rep = crosstalk_report({**g.emg_auxiliary, **g.emg}, checked=list(g.emg))
+    assert rep.r("rectus_femoris", "vastus_lateralis", "cycle") == pytest.approx(0.81, abs=0.01)
+    assert rep.r("rectus_femoris", "vastus_lateralis", "stance") == pytest.approx(0.92, abs=0.01)
+    assert rep.crosstalk == ("rectus_femoris",)
+
+
+@pytest.mark.parametrize("route", ["rajagopal2016", "opensim"])
+def test_rajagopal2016_calibration_flags_gluteus_maximus(shared_data, route):
+    from exotendon.calibration import CalibrationSettings
+    from exotendon.calibration.problem import Problem
+    from exotendon.readers import OpenSimFiles, read_gait, read_rajagopal2016
+
+    folder = shared_data / "rajagopal2016_walk"
+    if route == "rajagopal2016":
+        g = read_rajagopal2016(folder)
+    else:  # the OpenSim reader on the same files, one measured cycle window
+        files = OpenSimFiles(folder / "coordinates.sto", folder / "id_walk.sto", emg=folder / "electromyography.sto")
+        g = read_gait(files, window=(0.45, 1.5945), mass=85.07)
+    assert {"vastus_lateralis", "vastus_medius", "gluteus_medius", "biceps_femoris", "medial_hamstrings"} <= set(
+        g.emg_auxiliary)
+    assert not set(g.emg_auxiliary) & {"rectus_femoris", "gluteus_maximus"}  # mapped alone: model channels
+    if route == "opensim":
+        return  # another window: the table's numbers are those of the heel-strike cycle
+    rep = Problem.build(g, CalibrationSettings()).crosstalk
+    print("\nrajagopal2016 calibration\n" + rep.summary())
+    assert rep.crosstalk == ("gluteus_maximus",) and rep.baseline == ("gluteus_maximus",)
+    assert rep.r("gluteus_maximus", "gluteus_medius", "cycle") == pytest.approx(0.81, abs=0.01)
+    assert rep.r("gluteus_maximus", "gluteus_medius", "stance") == pytest.approx(0.86, abs=0.01)
+    assert rep.r("rectus_femoris", "vastus_lateralis", "cycle") == pytest.approx(0.28, abs=0.01)
+    assert rep.floors["gluteus_maximus"] == pytest.approx(0.40, abs=0.01)
+
+
+def test_default_cycle_neighbours_are_falisse2019_subject1s(shared_data):
+    from exotendon.gait import load_gait
+    from exotendon.readers import read_gait
+
+    falisse = read_gait(shared_data / "falisse2019_subject1" / "ExperimentalData.mat", kind="falisse2019")
+    default = load_gait()
+    for key in ("vastus_lateralis", "vastus_medialis", "tensor_fasciae_latae"):
+        np.testing.assert_allclose(default.emg_auxiliary[key], falisse.emg_auxiliary[key], atol=1e-8)
+    # no gluteus medius: the default's gluteus maximus is another subject's
+    assert "gluteus_medialis" not in default.emg_auxiliary
