@@ -16,12 +16,12 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from . import _fiber_jit as _fiber
 from . import _sweep_jit as _jit
 from . import geometry as _geometry
 from . import muscle as _muscle
 from .curves import get_curve_set
 from .errors import ParameterError
-from .numerics import periodic_derivative
 from .redistribution import UNMET
 
 __all__ = [
@@ -68,10 +68,6 @@ SEED_PLAIN_ITERATIONS = 1
 SEED_FLOOR_BISECTIONS = 48
 #: Seed mode: a stiffness row has converged when no force changes by more than this [N].
 SEED_FORCE_TOLERANCE = 1e-2
-#: Stiffness × muscle × sample cells per block of the NumPy passes over the fiber state (2¹⁴:
-#: about 130 kB per temporary, so a pass's temporaries stay in cache; blocks of rows, not a
-#: loop over samples, and the values do not depend on it).
-BLOCK_CELLS = 2 ** 14
 
 
 
@@ -246,19 +242,22 @@ def sweep_model(calibration: Any) -> SweepModel:
     )
 
 
-def inverse(model: SweepModel, force: np.ndarray, tendon: str | None = None) -> _muscle.MuscleState:
-    """Compliant (or rigid) inverse dynamics at MTU forces ``force`` (K, M, N) [N]."""
-    # the analytic MTU velocity, exactly as the calibration's step I
-    return _muscle.inverse_dynamics(
-        model.lmt,
-        force,
-        model.arrays,
-        stride_time=model.stride_time,
-        curves=model.curves,
-        tendon=model.tendon if tendon is None else tendon,
-        pennation=model.pennation,
-        mtu_velocity=model.vmt,
-    )
+def fiber_pass(model: SweepModel) -> _fiber.FiberPass:
+    """The compiled fiber-state passes of ``model`` (:class:`exotendon._fiber_jit.FiberPass`), built
+    on first use and kept in ``model.cache``."""
+    if "fiber" not in model.cache:
+        model.cache["fiber"] = _fiber.FiberPass(model.lmt, model.vmt, model.arrays, model.curves,
+                                                tendon=model.tendon, pennation=model.pennation,
+                                                stride_time=model.stride_time)
+    return model.cache["fiber"]
+
+
+def inverse(model: SweepModel, force: np.ndarray) -> _fiber.FiberState:
+    """Compliant (or rigid) inverse dynamics at MTU forces ``force`` (K, M, N) [N], the
+    calibration's step I (analytic MTU velocity, periodic fiber velocity; the reported fields of
+    :func:`exotendon.muscle.inverse_dynamics`, bit for bit), compiled (:mod:`exotendon._fiber_jit`)."""
+    with np.errstate(all="ignore"):
+        return fiber_pass(model).state(force)
 
 
 class Reporter:
@@ -293,37 +292,7 @@ def no_report(stage: str, within: float) -> None:
     """The reporter of internal callers that show no progress."""
 
 
-def force_range(lin: _muscle.CompliantLinearization, model: SweepModel,
-                force: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(F at a = 0, F at a = 1, activation) of each muscle at the fiber state of forces ``force``
-    (R, M, N) [N]: the compliant (or rigid) inverse dynamics' own relation
-    F_T = cos α F_max (f_L f_V a + f_PE) at that state's fiber length and periodic fiber velocity
-    (|f_L f_V| floored as :func:`exotendon.muscle.inverse_dynamics` does), without assembling a
-    MuscleState. A force in the range has an activation in [0, 1] at that state exactly.
-    """
-    c = lin.curves
-    fmax, l0, ls = lin.fmax[:, None], lin.l0[:, None], lin.ls[:, None]
-    if model.tendon == "rigid":
-        lt = ls
-    else:
-        strain = c.tendon_force_length_inverse(np.maximum(force / fmax, 0.0)) / lin.strain_scale[:, None]
-        lt = ls * (1.0 + strain)
-    x = np.maximum(model.lmt - lt, _muscle.MIN_FIBER_PROJECTION * l0)
-    lm = np.hypot(x, lin.height[:, None])
-    cos_a = x / lm
-    if model.tendon == "rigid":
-        vm = cos_a * model.vmt
-    else:
-        vm = periodic_derivative(lm, model.stride_time)
-    l_norm = lm / l0
-    denom = c.active_force_length(l_norm) * c.force_velocity(-vm / lin.vmax[:, None])
-    denom = np.where(np.abs(denom) < _muscle.ACTIVE_MULTIPLIER_FLOOR, _muscle.ACTIVE_MULTIPLIER_FLOOR, denom)
-    passive = cos_a * fmax * c.passive_force_length(l_norm)
-    active = cos_a * fmax * denom
-    return passive, passive + active, (force - passive) / active
-
-
-def passive_floor(lin: _muscle.CompliantLinearization, model: SweepModel) -> np.ndarray:
+def passive_floor(fibers: _fiber.FiberPass, model: SweepModel) -> np.ndarray:
     """Each muscle's least MTU force of non-negative activation [N], (M, N).
 
     a ≥ 0 ⇔ g(F) = F − cos α F_max f_PE(l̃(F)) ≥ 0, pointwise (the tendon sets l̃ from F; the
@@ -333,14 +302,13 @@ def passive_floor(lin: _muscle.CompliantLinearization, model: SweepModel) -> np.
     bisection (:data:`SEED_FLOOR_BISECTIONS` halvings, vectorized), keeping the side with
     g ≥ 0: the activation at the floor is ≥ 0 exactly, and 0 where g is continuous.
     """
-    hi = np.maximum(np.array(model.base_force[None]), 2.0 * lin.fmax[None, :, None])
+    hi = np.maximum(np.array(model.base_force), 2.0 * fibers.fmax[:, None])
     lo = np.zeros_like(hi)
     for _ in range(SEED_FLOOR_BISECTIONS):
         mid = 0.5 * (lo + hi)
-        passive, _, _ = force_range(lin, model, mid)
-        ok = mid - passive >= 0.0
+        ok = mid - fibers.passive(mid) >= 0.0
         hi, lo = np.where(ok, mid, hi), np.where(ok, lo, mid)
-    return hi[0]
+    return hi
 
 
 def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float], None] = no_report) -> dict[str, Any]:
@@ -358,14 +326,14 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     arm = model.arm_hip
     flexors = model.roles.flexor_mask
     force = np.broadcast_to(model.base_force, (k,) + model.base_force.shape).copy()
+    fibers = fiber_pass(model)
     if "seed" not in model.cache:  # J-independent: once per model
-        lin = _muscle.CompliantLinearization.at(model.lmt, model.vmt, model.arrays, curves=model.curves,
-                                                pennation=model.pennation)
+        high0 = np.empty((1,) + model.base_force.shape)
         with np.errstate(all="ignore"):
-            floor = passive_floor(lin, model)
-            _, high0, _ = force_range(lin, model, model.base_force[None])
-        model.cache["seed"] = (lin, floor, high0)
-    lin, floor, high0 = model.cache["seed"]
+            floor = passive_floor(fibers, model)
+            fibers.force_range(model.base_force[None], np.zeros(1, dtype=np.int64), high0, True)
+        model.cache["seed"] = (floor, high0[0])
+    floor, high0 = model.cache["seed"]
     high = np.broadcast_to(high0, force.shape).copy()
     rows = np.flatnonzero(np.any(m_j != 0.0, axis=-1))
     moment = np.broadcast_to(model.base_moment, force.shape).copy()
@@ -376,34 +344,27 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     low_moment = np.ascontiguousarray(arm * floor)  # J-independent (M, N)
     fi, ei = np.flatnonzero(flexors), np.flatnonzero(~flexors)
     m_j = np.ascontiguousarray(m_j, dtype=float)
-    block = max(1, BLOCK_CELLS // model.lmt.size)  # stiffness rows per NumPy block
     for iterations in range(1, SEED_MAX_ITERATIONS + 1):
         # the bounded rule and the new forces, compiled, one pass over the rows (issue 13)
         _jit.seed_step(rows, m_j, model.base_moment, model.base_force, arm, low_moment, high, fi, ei, UNMET,
                        force, moment, shortfall, branch, change)
         if rows.size == 0:
             break
-        with np.errstate(all="ignore"):  # blocks of rows that stay in cache (same values)
-            parts = [force_range(lin, model, force[rows[i:i + block]]) for i in range(0, rows.size, block)]
-        hi_new = np.concatenate([p[1] for p in parts])
-        a = np.concatenate([p[2] for p in parts])
-        # the a = 1 force depends on the periodic fiber velocity, whose plain iteration diverges:
-        # after SEED_PLAIN_ITERATIONS plain steps it is only lowered (monotone), so the iteration
-        # settles at or below every later a = 1 force (the a = 0 force is pointwise: passive_floor)
-        if iterations <= SEED_PLAIN_ITERATIONS:
-            high[rows] = hi_new
-        else:
-            high[rows] = np.minimum(high[rows], hi_new)
-        violation = np.max(np.maximum(-a, a - 1.0), axis=(-2, -1))
+        # the a = 1 force at the new fiber state, and the activations' violation of [0, 1]
+        # (compiled, in blocks of rows). It depends on the periodic fiber velocity, whose plain
+        # iteration diverges: after SEED_PLAIN_ITERATIONS plain steps it is only lowered
+        # (monotone), so the iteration settles at or below every later a = 1 force (the a = 0
+        # force is pointwise: passive_floor)
+        with np.errstate(all="ignore"):
+            violation = fibers.force_range(force, rows, high, iterations <= SEED_PLAIN_ITERATIONS)
         done = (change[rows] <= SEED_FORCE_TOLERANCE) & (violation <= ACTIVATION_TOLERANCE)
         rows = rows[~done]
         if rows.size == 0:
             break
     report("redistribution", 1.0)
-    with np.errstate(all="ignore"):
-        state = inverse(model, force)
+    state = inverse(model, force)
     report("fiber state", 1.0)
-    a = np.asarray(state.activation)
+    a = state.activation
     in_bounds = (a >= -ACTIVATION_TOLERANCE) & (a <= 1.0 + ACTIVATION_TOLERANCE)
     return {
         "moment": moment,
@@ -420,7 +381,7 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     }
 
 
-def pin_step(q: _muscle.CompliantLinearization, rows: np.ndarray, force: np.ndarray, activation: np.ndarray,
+def pin_step(linearize: _fiber.SampleLinearization, rows: np.ndarray, force: np.ndarray, activation: np.ndarray,
              active: np.ndarray, passive: np.ndarray, sample: np.ndarray, store: tuple) -> np.ndarray:
     """Pin, in each of ``rows``, the muscle of largest consistency residual at the force where its
     fiber sits at l̃ = 1 − :data:`PIN_OFFSET` (just below luo2022's passive step), with the
@@ -428,6 +389,7 @@ def pin_step(q: _muscle.CompliantLinearization, rows: np.ndarray, force: np.ndar
     (lower, upper, pin_a, pin_p) arrays (S, M), updated in place. Returns the rows pinned
     (those where the muscle's tendon is taut there and the activation is in [0, 1])."""
     lower, upper, pin_a, pin_p = store
+    q = linearize.lin
     err = np.abs(force[rows] - (active * activation[rows] + passive))
     i = np.argmax(err, axis=-1)
     s = sample[rows]
@@ -438,7 +400,8 @@ def pin_step(q: _muscle.CompliantLinearization, rows: np.ndarray, force: np.ndar
     f_pin = q.fmax[i] * q.curves.tendon_force_length(np.maximum(strain, 0.0) * q.strain_scale[i])
     trial = np.array(force[rows])
     trial[np.arange(rows.size), i] = f_pin
-    a_lin, p_lin = q.coefficients(trial, s)
+    a_lin, p_lin = linearize.coefficients(trial, np.arange(rows.size), s,
+                                          out=(np.empty(trial.shape), np.empty(trial.shape)))
     a_i = a_lin[np.arange(rows.size), i]
     p_i = p_lin[np.arange(rows.size), i]
     a_pin = np.where(a_i > 0.0, (f_pin - p_i) / np.where(a_i > 0.0, a_i, 1.0), np.nan)
@@ -521,11 +484,12 @@ def static_optimization_kernel(
         q = _muscle.CompliantLinearization.at(
             model.lmt, model.vmt, model.arrays, curves=model.curves, pennation=model.pennation
         )
+        linearize = _fiber.SampleLinearization(q, n_rows)  # compiled q.coefficients, in blocks
         best = np.full(n_rows, np.inf)  # smallest residual of each row so far
         last_gain = np.zeros(n_rows, dtype=np.int64)  # iteration of its last improvement
         with np.errstate(all="ignore"):
             for iterations in range(1, max_iterations + 1):
-                active, passive = q.coefficients(force[rows], sample[rows])
+                active, passive = linearize.coefficients(force, rows, sample)
                 # no progress for STALL_WINDOW iterations (e.g. a fiber at luo2022's passive
                 # step, l̃ = 1, where no exact fixed point exists): stop that row
                 r, stalled, pin_now = _jit.consistency_check(
@@ -534,8 +498,8 @@ def static_optimization_kernel(
                 # a row stalled on luo2022's passive step: pin the offending fiber just below
                 # l̃ = 1 (the consistent state inside the jump) and iterate the others on
                 if pin_now.any():
-                    ok_rows = pin_step(q, rows[pin_now], force, activation, active[pin_now], passive[pin_now],
-                                       sample, (lower, upper, pin_a, pin_p))
+                    ok_rows = pin_step(linearize, rows[pin_now], force, activation, active[pin_now],
+                                       passive[pin_now], sample, (lower, upper, pin_a, pin_p))
                     pinned[ok_rows] = True
                     last_gain[ok_rows] = iterations
                     best[ok_rows] = np.inf
@@ -554,12 +518,11 @@ def static_optimization_kernel(
         x[source] for x in (force, activation, feasible, shortfall, residual)
     )
     force_kmn = np.moveaxis(force.reshape(k, n, n_m), -1, -2)
-    with np.errstate(all="ignore"):
-        state = inverse(model, force_kmn)
+    state = inverse(model, force_kmn)
     report("fiber state", 1.0)
     # feasible = the moment balances (QP, to BALANCE_TOLERANCE) AND the reported activation (the
     # compliant inverse at the QP's forces) is in [0, 1] to ACTIVATION_TOLERANCE
-    a = np.asarray(state.activation)
+    a = state.activation
     in_bounds = np.all((a >= -ACTIVATION_TOLERANCE) & (a <= 1.0 + ACTIVATION_TOLERANCE), axis=-2)
     converged = residual.reshape(k, n) <= tolerance
     return {

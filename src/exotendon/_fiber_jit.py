@@ -1,0 +1,361 @@
+"""Compiled fiber-state passes of the stiffness sweep (issue 13): the compliant (or rigid) inverse
+dynamics at the sweep's forces, the seed rule's force range and the static optimization's
+linearization, fused and in blocks of cells that stay in cache.
+
+Each pass is, per block: a compiled (numba) stage that reads the forces and writes the
+arguments of the curves, the curves evaluated in place (:mod:`exotendon._curve_blocks`, the same
+bits as :mod:`exotendon.curves`), and a compiled stage that finishes the arithmetic and writes the
+results directly into the output arrays (no full-size temporaries, no ``MuscleState``). The
+arithmetic is that of the NumPy reference each pass replaces, in the same order:
+
+* :meth:`FiberPass.state` — :func:`exotendon.muscle.inverse_dynamics` (fiber length, periodic
+  fiber velocity, activation, powers, the luo2022 metabolic power of eqs. 12–14) at forces
+  (K, M, N), returned as a :class:`FiberState`;
+* :meth:`FiberPass.force_range` — the seed rule's a = 1 force update and activation bounds
+  (``_sweep_kernel`` docs), and :meth:`FiberPass.passive` its a = 0 force;
+* :meth:`FiberPass.coefficients` — :meth:`exotendon.muscle.CompliantLinearization.coefficients`.
+
+So the sweep's answers are unchanged bit for bit (tests/unit/test_fiber_jit.py compares each
+pass with its reference on the stored calibration, with ``array_equal``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from ._curve_blocks import curve_blocks
+from .curves import TENDON_STRAIN_AT_ONE_NORM_FORCE
+from .muscle import ACTIVE_MULTIPLIER_FLOOR, MIN_FIBER_PROJECTION
+from .numerics import periodic_derivative
+
+__all__ = ["FiberState", "FiberPass", "SampleLinearization", "BLOCK_CELLS"]
+
+#: Cells (stiffness × muscle × sample) per block: 2¹⁴ cells = 128 kB per buffer, so a block's
+#: dozen buffers stay in the 2nd-level cache (the values do not depend on it).
+BLOCK_CELLS = 2 ** 14
+_J = dict(cache=True, error_model="numpy")
+
+
+def _fd4() -> np.ndarray:
+    """The weights of :func:`exotendon.numerics.periodic_derivative` (``fd4``) on the samples
+    n − 2, n − 1, n + 1, n + 2 (times the step), read off the function itself (exact)."""
+    d = periodic_derivative(np.eye(5), 5.0)  # step 1: row j is the derivative of e_j
+    return np.array([d[0, 2], d[1, 2], d[3, 2], d[4, 2]])
+
+
+@dataclass(frozen=True)
+class FiberState:
+    """The sweep's fiber state at its forces, arrays (K, M, N) in SI units (the fields of
+    :class:`exotendon.muscle.MuscleState` the sweep reports, computed as that class's)."""
+
+    activation: np.ndarray
+    tendon_length: np.ndarray  # m
+    fiber_length: np.ndarray  # m
+    fiber_velocity: np.ndarray  # m/s, lengthening +
+    fiber_power: np.ndarray  # W
+    mtu_power: np.ndarray  # W
+    metabolic_power: np.ndarray  # W
+
+
+# ---------------------------------------------------------------------------------------------
+# compiled stages over stiffness rows (K, M, N): rows[j0:j1] of ``force``, cells in block order
+# ---------------------------------------------------------------------------------------------
+@njit(**_J)
+def _normalized_force(force, rows, j0, j1, fmax, out):
+    """F / F_max of rows ``rows[j0:j1]`` of ``force`` (K, M, N), flat in ``out``."""
+    _, m, n = force.shape
+    c = 0
+    for j in range(j0, j1):
+        r = rows[j]
+        for i in range(m):
+            for s in range(n):
+                out[c] = force[r, i, s] / fmax[i]
+                c += 1
+
+
+@njit(**_J)
+def _geometry(strain_c, nrows, compliant, lmt, vmt, ls, l0, height, strain_scale, vmax, fd4, step,
+              lt_b, lm_b, cos_b, lnorm_b, vm_b, vnorm_b):
+    """Fiber geometry of ``nrows`` rows from the curve strains ``strain_c`` (compliant tendon;
+    rigid: L_T = L_s): L_T, L_M (projection clamped at MIN_FIBER_PROJECTION l0), cos α, l̃, the
+    fiber velocity (periodic fd4 derivative of L_M; rigid: cos α V_MT) and ṽ = −V_M / V_max."""
+    m, n = lmt.shape
+    c = 0
+    for _ in range(nrows):
+        for i in range(m):
+            x_min = MIN_FIBER_PROJECTION * l0[i]
+            for s in range(n):
+                if compliant:
+                    lt = ls[i] * (1.0 + strain_c[c] / strain_scale[i])
+                else:
+                    lt = ls[i]
+                x = lmt[i, s] - lt
+                if x < x_min:
+                    x = x_min
+                lm = math.hypot(x, height[i])
+                lt_b[c] = lt
+                lm_b[c] = lm
+                cos_b[c] = x / lm
+                lnorm_b[c] = lm / l0[i]
+                c += 1
+            c0 = c - n
+            for s in range(n):
+                if compliant:
+                    vm = (fd4[0] * lm_b[c0 + (s - 2) % n] + fd4[1] * lm_b[c0 + (s - 1) % n]
+                          + fd4[2] * lm_b[c0 + (s + 1) % n] + fd4[3] * lm_b[c0 + (s + 2) % n]) / step
+                else:
+                    vm = cos_b[c0 + s] * vmt[i, s]
+                vm_b[c0 + s] = vm
+                vnorm_b[c0 + s] = -vm / vmax[i]
+
+
+@njit(inline="always", **_J)
+def _floored(fl, fv):
+    d = fl * fv
+    return ACTIVE_MULTIPLIER_FLOOR if abs(d) < ACTIVE_MULTIPLIER_FLOOR else d
+
+
+@njit(**_J)
+def _state_finish(force, rows, j0, j1, fmax, vmax, vmt, fl_b, fpe_b, fv_b, fme_b, lt_b, lm_b, cos_b, vm_b,
+                  activation, tendon_length, fiber_length, fiber_velocity, fiber_power, mtu_power, metabolic):
+    """The inverse dynamics' activation b = (F/cos α − F_max f_PE)/(F_max f_L f_V), the powers and
+    P_ME = max(b, 0) F_max V_max f_ME, written into rows ``rows[j0:j1]`` of the (K, M, N) outputs."""
+    _, m, n = force.shape
+    c = 0
+    for j in range(j0, j1):
+        r = rows[j]
+        for i in range(m):
+            for s in range(n):
+                ft = force[r, i, s]
+                cos_a = cos_b[c]
+                a = (ft / cos_a - fmax[i] * fpe_b[c]) / (fmax[i] * _floored(fl_b[c], fv_b[c]))
+                activation[r, i, s] = a
+                tendon_length[r, i, s] = lt_b[c]
+                fiber_length[r, i, s] = lm_b[c]
+                fiber_velocity[r, i, s] = vm_b[c]
+                fiber_power[r, i, s] = -(ft / cos_a) * vm_b[c]
+                mtu_power[r, i, s] = -ft * vmt[i, s]
+                metabolic[r, i, s] = (0.0 if a < 0.0 else a) * fmax[i] * vmax[i] * fme_b[c]
+                c += 1
+
+
+@njit(**_J)
+def _range_finish(force, rows, j0, j1, fmax, fl_b, fpe_b, fv_b, cos_b, plain, high, violation):
+    """The seed rule's force range at the block's state: F(a = 1) = cos α F_max (f_PE + f_L f_V)
+    into ``high`` (plain, or lowered only: min(high, F(a = 1))) and, per row, the largest
+    violation max(−a, a − 1) of the activation at the row's forces (NaN propagates)."""
+    _, m, n = force.shape
+    c = 0
+    for j in range(j0, j1):
+        r = rows[j]
+        worst = -np.inf
+        for i in range(m):
+            for s in range(n):
+                scale = cos_b[c] * fmax[i]
+                passive = scale * fpe_b[c]
+                active = scale * _floored(fl_b[c], fv_b[c])
+                hi = passive + active
+                a = (force[r, i, s] - passive) / active
+                if plain:
+                    high[r, i, s] = hi
+                elif hi < high[r, i, s] or hi != hi:
+                    high[r, i, s] = hi
+                v = max(-a, a - 1.0) if a == a else a
+                if v > worst or v != v:
+                    worst = v
+                c += 1
+        violation[j] = worst
+
+
+@njit(**_J)
+def _passive_finish(fmax, fpe_b, cos_b, out):
+    """F(a = 0) = cos α F_max f_PE of one (M, N) row, flat."""
+    m = fmax.size
+    n = out.size // m
+    for i in range(m):
+        for s in range(n):
+            c = i * n + s
+            out[c] = cos_b[c] * fmax[i] * fpe_b[c]
+
+
+# ---------------------------------------------------------------------------------------------
+# compiled stages over sample rows (S, M): the static optimization's linearization
+# ---------------------------------------------------------------------------------------------
+@njit(**_J)
+def _sample_geometry(force, rows, j0, j1, sample, fmax, lmt, vmt, ls, l0, height, strain_c, pennate, vmax,
+                     lnorm_b, cos_b, vnorm_b):
+    """l̃, cos α (and ṽ_qs = −cos α V_MT / V_max with pennation) of rows ``rows[j0:j1]`` from the
+    curve strains ``strain_c`` (the linearization's tendon: strain / strain scale applied here)."""
+    m = force.shape[1]
+    c = 0
+    for j in range(j0, j1):
+        s = sample[rows[j]]
+        for i in range(m):
+            x = lmt[s, i] - ls[i] * (1.0 + strain_c[c])
+            x_min = MIN_FIBER_PROJECTION * l0[i]
+            if x < x_min:
+                x = x_min
+            lm = math.hypot(x, height[i])
+            cos_a = x / lm
+            cos_b[c] = cos_a
+            lnorm_b[c] = lm / l0[i]
+            if pennate:
+                vnorm_b[c] = -cos_a * vmt[s, i] / vmax[i]
+            c += 1
+
+
+@njit(**_J)
+def _sample_force(force, rows, j0, j1, fmax, out):
+    m = force.shape[1]
+    c = 0
+    for j in range(j0, j1):
+        r = rows[j]
+        for i in range(m):
+            out[c] = force[r, i] / fmax[i]
+            c += 1
+
+
+@njit(**_J)
+def _strain(strain_c, n, strain_scale, m):
+    for c in range(n):
+        strain_c[c] = strain_c[c] / strain_scale[c % m]
+
+
+@njit(**_J)
+def _sample_finish(rows, j0, j1, sample, fmax, fl_b, fpe_b, fv_b, fv_table, pennate, cos_b, active, passive):
+    """A = max(F_max f_L f_V cos α, 0), P = F_max f_PE cos α into rows j0:j1 of ``active``, ``passive``."""
+    m = fmax.size
+    c = 0
+    for j in range(j0, j1):
+        s = sample[rows[j]]
+        for i in range(m):
+            f_v = fv_b[c] if pennate else fv_table[s, i]
+            a = fmax[i] * fl_b[c] * f_v * cos_b[c]
+            active[j, i] = 0.0 if a < 0.0 else a
+            passive[j, i] = fmax[i] * fpe_b[c] * cos_b[c]
+            c += 1
+
+
+class FiberPass:
+    """The compiled fiber-state passes of one sweep model (parameters, curves and the block
+    buffers, built once; the passes are not re-entrant: one thread per instance).
+
+    ``lmt``, ``vmt`` (M, N) [m, m/s] are the MTU length and velocity over the cycle, ``arrays``
+    the muscles' :class:`~exotendon.parameters.MuscleArrays`, ``curves`` the curve set,
+    ``tendon`` / ``pennation`` the model's choices and ``stride_time`` [s] the cycle.
+    """
+
+    def __init__(self, lmt: np.ndarray, vmt: np.ndarray, arrays: Any, curves: Any, *, tendon: str,
+                 pennation: str, stride_time: float) -> None:
+        f = lambda a: np.ascontiguousarray(np.asarray(a, dtype=float))  # noqa: E731
+        self.lmt, self.vmt = f(lmt), f(vmt)
+        m, n = self.lmt.shape
+        self.fmax, self.l0, self.ls = f(arrays.max_isometric_force), f(arrays.optimal_fiber_length), f(
+            arrays.tendon_slack_length)
+        self.vmax = f(arrays.max_fiber_velocity)
+        self.height = f(arrays.fiber_thickness) if pennation == "constant_thickness" else np.zeros(m)
+        self.strain_scale = f(TENDON_STRAIN_AT_ONE_NORM_FORCE / np.asarray(arrays.tendon_strain_at_one_norm_force,
+                                                                         dtype=float))
+        self.compliant = tendon == "compliant"
+        self.curves = curve_blocks(curves)
+        self.fd4 = _fd4()
+        self.step = float(stride_time) / n
+        self.block_rows = max(1, BLOCK_CELLS // (m * n))
+        size = self.block_rows * m * n
+        self._buffers = {k: np.empty(size) for k in ("a", "b", "lt", "lm", "cos", "lnorm", "vm", "vnorm", "fl",
+                                                      "fpe", "fv", "fme")}
+
+    def _fiber(self, force: np.ndarray, rows: np.ndarray, j0: int, j1: int) -> dict[str, np.ndarray]:
+        """Stage 1 and the curves of rows ``rows[j0:j1]``: buffers trimmed to the block."""
+        cells = (j1 - j0) * self.lmt.size
+        b = {k: v[:cells] for k, v in self._buffers.items()}
+        if self.compliant:
+            _normalized_force(force, rows, j0, j1, self.fmax, b["a"])
+            self.curves.tendon_force_length_inverse(b["a"], b["b"])
+        _geometry(b["b"], j1 - j0, self.compliant, self.lmt, self.vmt, self.ls, self.l0, self.height,
+                  self.strain_scale, self.vmax, self.fd4, self.step, b["lt"], b["lm"], b["cos"], b["lnorm"],
+                  b["vm"], b["vnorm"])
+        self.curves.active_force_length(b["lnorm"], b["fl"])
+        self.curves.passive_force_length(b["lnorm"], b["fpe"])
+        self.curves.force_velocity(b["vnorm"], b["fv"])
+        return b
+
+    def _blocks(self, rows: np.ndarray):
+        for j0 in range(0, rows.size, self.block_rows):
+            yield j0, min(j0 + self.block_rows, rows.size)
+
+    def state(self, force: np.ndarray) -> FiberState:
+        """The inverse dynamics (compliant or rigid tendon) at MTU forces ``force`` (K, M, N) [N]."""
+        force = np.ascontiguousarray(force, dtype=float)
+        out = FiberState(*(np.empty(force.shape) for _ in range(7)))
+        rows = np.arange(force.shape[0])
+        for j0, j1 in self._blocks(rows):
+            b = self._fiber(force, rows, j0, j1)
+            self.curves.metabolic_rate(b["vnorm"], b["fme"])
+            _state_finish(force, rows, j0, j1, self.fmax, self.vmax, self.vmt, b["fl"], b["fpe"], b["fv"], b["fme"],
+                          b["lt"], b["lm"], b["cos"], b["vm"], out.activation, out.tendon_length, out.fiber_length,
+                          out.fiber_velocity, out.fiber_power, out.mtu_power, out.metabolic_power)
+        return out
+
+    def force_range(self, force: np.ndarray, rows: np.ndarray, high: np.ndarray, plain: bool) -> np.ndarray:
+        """At the fiber state of the forces of ``rows`` of ``force`` (K, M, N) [N]: write the a = 1
+        force into those rows of ``high`` (``plain``: as computed; else only lowered) and return each
+        row's largest violation of 0 ≤ a ≤ 1 by the activation of its forces, shape (len(rows),)."""
+        violation = np.empty(rows.size)
+        for j0, j1 in self._blocks(rows):
+            b = self._fiber(force, rows, j0, j1)
+            _range_finish(force, rows, j0, j1, self.fmax, b["fl"], b["fpe"], b["fv"], b["cos"], plain, high,
+                          violation)
+        return violation
+
+    def passive(self, force: np.ndarray) -> np.ndarray:
+        """F at a = 0, cos α F_max f_PE [N], at the fiber state of forces ``force`` (M, N) (pointwise)."""
+        b = self._fiber(np.ascontiguousarray(force[None], dtype=float), np.zeros(1, dtype=np.int64), 0, 1)
+        out = np.empty(force.size)
+        _passive_finish(self.fmax, b["fpe"], b["cos"], out)
+        return out.reshape(force.shape)
+
+
+class SampleLinearization:
+    """:meth:`exotendon.muscle.CompliantLinearization.coefficients`, compiled and in blocks, into
+    preallocated arrays (``lin`` is the linearization; rows are (stiffness × sample), muscles last)."""
+
+    def __init__(self, lin: Any, n_rows: int) -> None:
+        self.lin = lin
+        self.curves = curve_blocks(lin.curves)
+        m = lin.fmax.size
+        self.pennate = lin.force_velocity is None
+        self.fv_table = np.zeros((1, m)) if self.pennate else np.ascontiguousarray(lin.force_velocity)
+        self.block_rows = max(1, BLOCK_CELLS // m)
+        size = self.block_rows * m
+        self._buffers = {k: np.empty(size) for k in ("a", "b", "lnorm", "cos", "vnorm", "fl", "fpe", "fv")}
+        self.active = np.empty((n_rows, m))
+        self.passive = np.empty((n_rows, m))
+
+    def coefficients(self, force: np.ndarray, rows: np.ndarray, sample: np.ndarray,
+                     out: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(A, P) [N] of rows ``rows`` of ``force`` (S, M) at cycle samples ``sample[rows]``, shape
+        (len(rows), M): into ``out``, or views of the instance's arrays (overwritten by the next call)."""
+        q, m = self.lin, self.lin.fmax.size
+        active, passive = (self.active[:rows.size], self.passive[:rows.size]) if out is None else out
+        for j0 in range(0, rows.size, self.block_rows):
+            j1 = min(j0 + self.block_rows, rows.size)
+            cells = (j1 - j0) * m
+            b = {k: v[:cells] for k, v in self._buffers.items()}
+            _sample_force(force, rows, j0, j1, q.fmax, b["a"])
+            self.curves.tendon_force_length_inverse(b["a"], b["b"])
+            _strain(b["b"], cells, q.strain_scale, m)
+            _sample_geometry(force, rows, j0, j1, sample, q.fmax, q.lmt, q.mtu_velocity, q.ls, q.l0, q.height,
+                             b["b"], self.pennate, q.vmax, b["lnorm"], b["cos"], b["vnorm"])
+            self.curves.active_force_length(b["lnorm"], b["fl"])
+            self.curves.passive_force_length(b["lnorm"], b["fpe"])
+            if self.pennate:
+                self.curves.force_velocity(b["vnorm"], b["fv"])
+            _sample_finish(rows, j0, j1, sample, q.fmax, b["fl"], b["fpe"], b["fv"], self.fv_table, self.pennate,
+                           b["cos"], active, passive)
+        return active, passive
