@@ -244,18 +244,27 @@ def seed_rows(base, m_j, low, high, fi, ei, unmet):
 
 @njit(cache=True, error_model="numpy")
 def seed_step(rows, m_j, base_moment, base_force, arm, floor_moment, high, fi, ei, unmet,
-              force, moment, shortfall, branch, change):
+              force, moment, shortfall, branch, change, dirty):
     """One seed iteration of the stiffness rows ``rows``: the bounded rule (:func:`seed_sample`)
     at every cycle sample n with the baseline ``base_moment`` (M, N), the a = 0 moments
     ``floor_moment`` (M, N) and the a = 1 moments ``arm`` × ``high`` (K, M, N) [N·m], then the
     MTU forces F = F_base + (M_new − M_base) / arm (so that J = 0 is exact). Writes ``force``,
     ``moment`` (K, M, N), ``shortfall``, ``branch`` (K, N) and ``change`` (K,) = max |ΔF| [N]
-    of the row, in place."""
+    of the row, in place. Only the samples ``dirty`` (K, N) are recomputed (and marked clean): the
+    rule at a sample depends on nothing else that changes between iterations (its a = 1 moments),
+    so every other sample's result, and its force change (0, or NaN for a NaN force), is what it
+    was."""
     n_m, n = base_moment.shape
     ws = np.empty((14, n_m))
     for r in rows:
         worst = 0.0
         for s in range(n):
+            if not dirty[r, s]:
+                for i in range(n_m):
+                    if force[r, i, s] != force[r, i, s]:
+                        worst = np.nan
+                continue
+            dirty[r, s] = False
             for i in range(n_m):
                 ws[0, i] = base_moment[i, s]
                 ws[1, i] = floor_moment[i, s]

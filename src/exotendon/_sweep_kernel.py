@@ -252,12 +252,13 @@ def fiber_pass(model: SweepModel) -> _fiber.FiberPass:
     return model.cache["fiber"]
 
 
-def inverse(model: SweepModel, force: np.ndarray) -> _fiber.FiberState:
+def inverse(model: SweepModel, force: np.ndarray, memo: _fiber.SeedRange | None = None) -> _fiber.FiberState:
     """Compliant (or rigid) inverse dynamics at MTU forces ``force`` (K, M, N) [N], the
     calibration's step I (analytic MTU velocity, periodic fiber velocity; the reported fields of
-    :func:`exotendon.muscle.inverse_dynamics`, bit for bit), compiled (:mod:`exotendon._fiber_jit`)."""
+    :func:`exotendon.muscle.inverse_dynamics`, bit for bit), compiled (:mod:`exotendon._fiber_jit`;
+    ``memo``: the seed iteration's fiber state, reused where it is at these forces)."""
     with np.errstate(all="ignore"):
-        return fiber_pass(model).state(force)
+        return fiber_pass(model).state(force, memo)
 
 
 class Reporter:
@@ -331,7 +332,9 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
         high0 = np.empty((1,) + model.base_force.shape)
         with np.errstate(all="ignore"):
             floor = passive_floor(fibers, model)
-            fibers.force_range(model.base_force[None], np.zeros(1, dtype=np.int64), high0, True)
+            fibers.seed_range(high0.shape).update(np.ascontiguousarray(model.base_force[None]),
+                                                  np.zeros(1, dtype=np.int64), high0, True,
+                                                  np.ones((1, n), dtype=bool))
         model.cache["seed"] = (floor, high0[0])
     floor, high0 = model.cache["seed"]
     high = np.broadcast_to(high0, force.shape).copy()
@@ -344,10 +347,12 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     low_moment = np.ascontiguousarray(arm * floor)  # J-independent (M, N)
     fi, ei = np.flatnonzero(flexors), np.flatnonzero(~flexors)
     m_j = np.ascontiguousarray(m_j, dtype=float)
+    dirty = np.ones((k, n), dtype=bool)  # samples whose a = 1 moments changed since the rule ran
+    seed_range = fibers.seed_range(force.shape)
     for iterations in range(1, SEED_MAX_ITERATIONS + 1):
         # the bounded rule and the new forces, compiled, one pass over the rows (issue 13)
         _jit.seed_step(rows, m_j, model.base_moment, model.base_force, arm, low_moment, high, fi, ei, UNMET,
-                       force, moment, shortfall, branch, change)
+                       force, moment, shortfall, branch, change, dirty)
         if rows.size == 0:
             break
         # the a = 1 force at the new fiber state, and the activations' violation of [0, 1]
@@ -356,13 +361,13 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
         # (monotone), so the iteration settles at or below every later a = 1 force (the a = 0
         # force is pointwise: passive_floor)
         with np.errstate(all="ignore"):
-            violation = fibers.force_range(force, rows, high, iterations <= SEED_PLAIN_ITERATIONS)
+            violation = seed_range.update(force, rows, high, iterations <= SEED_PLAIN_ITERATIONS, dirty)
         done = (change[rows] <= SEED_FORCE_TOLERANCE) & (violation <= ACTIVATION_TOLERANCE)
         rows = rows[~done]
         if rows.size == 0:
             break
     report("redistribution", 1.0)
-    state = inverse(model, force)
+    state = inverse(model, force, seed_range)
     report("fiber state", 1.0)
     a = state.activation
     in_bounds = (a >= -ACTIVATION_TOLERANCE) & (a <= 1.0 + ACTIVATION_TOLERANCE)
