@@ -114,12 +114,13 @@ def _velocity(lm_b, cos_b, nrows, compliant, vmt, vmax, fd4, step, vm_b, vnorm_b
     """Fiber velocity of ``nrows`` rows (periodic fd4 derivative of L_M over the stride; rigid
     tendon: cos α V_MT) and ṽ = −V_M / V_max."""
     m, n = vmt.shape
+    a0, a1, a2, a3 = fd4[0], fd4[1], fd4[2], fd4[3]
     for r in range(nrows):
         for i in range(m):
             c0 = (r * m + i) * n
             for s in range(n):
                 if compliant:
-                    vm = _fd4_at(lm_b, c0, s, n, fd4) / step
+                    vm = _fd4_at(lm_b, c0, s, n, a0, a1, a2, a3) / step
                 else:
                     vm = cos_b[c0 + s] * vmt[i, s]
                 vm_b[c0 + s] = vm
@@ -127,14 +128,13 @@ def _velocity(lm_b, cos_b, nrows, compliant, vmt, vmax, fd4, step, vm_b, vnorm_b
 
 
 @njit(inline="always", **_J)
-def _fd4_at(y, c0, s, n, fd4):
-    """Σ of numerics.periodic_derivative's fd4 terms at sample s of the periodic row y[c0:c0 + n]
-    (before the division by the step), in its order: y[s−2], y[s−1], y[s+1], y[s+2]."""
+def _fd4_at(y, c0, s, n, a0, a1, a2, a3):
+    """Σ of numerics.periodic_derivative's fd4 terms (weights a0…a3) at sample s of the periodic
+    row y[c0:c0 + n], before the division by the step, in its order: y[s−2], y[s−1], y[s+1], y[s+2]."""
     if 2 <= s < n - 2:
-        return (fd4[0] * y[c0 + s - 2] + fd4[1] * y[c0 + s - 1]
-                + fd4[2] * y[c0 + s + 1] + fd4[3] * y[c0 + s + 2])
-    return (fd4[0] * y[c0 + (s - 2) % n] + fd4[1] * y[c0 + (s - 1) % n]
-            + fd4[2] * y[c0 + (s + 1) % n] + fd4[3] * y[c0 + (s + 2) % n])
+        return a0 * y[c0 + s - 2] + a1 * y[c0 + s - 1] + a2 * y[c0 + s + 1] + a3 * y[c0 + s + 2]
+    return (a0 * y[c0 + (s - 2) % n] + a1 * y[c0 + (s - 1) % n]
+            + a2 * y[c0 + (s + 1) % n] + a3 * y[c0 + (s + 2) % n])
 
 
 @njit(inline="always", **_J)
@@ -293,7 +293,9 @@ class FiberPass:
         With ``memo`` (the seed iteration's :class:`SeedRange` of this shape) the fiber lengths and
         length curves of the cells whose force it last evaluated are its own (the same bits)."""
         force = np.ascontiguousarray(force, dtype=float)
-        out = FiberState(*(np.empty(force.shape) for _ in range(7)))
+        # one allocation for the seven results: above 4 MiB NumPy asks for huge pages, and seven
+        # separate 3 MB arrays (K = 1001) cost 3x the pass in page faults
+        out = FiberState(*np.empty((7,) + force.shape))
         rows = np.arange(force.shape[0])
         if memo is not None:
             memo.refresh(force, rows)
@@ -387,6 +389,7 @@ def _velocity_cells(rows, stamp, iteration, compliant, lm_all, cos_all, vmt, vma
     s − 2 … s + 2; rigid: the cell itself): flat index, muscle and (row × N + sample) into
     ``cells``, ``mus``, ``aux``, ṽ into ``vnorm``. Returns their number."""
     _, m, n = stamp.shape
+    a0, a1, a2, a3 = fd4[0], fd4[1], fd4[2], fd4[3]
     count = 0
     for r in rows:
         for i in range(m):
@@ -407,7 +410,7 @@ def _velocity_cells(rows, stamp, iteration, compliant, lm_all, cos_all, vmt, vma
                 if not moved:
                     continue
                 if compliant:
-                    vm = _fd4_at(lm_all, c0, s, n, fd4) / step
+                    vm = _fd4_at(lm_all, c0, s, n, a0, a1, a2, a3) / step
                 else:
                     vm = cos_all[c0 + s] * vmt[i, s]
                 cells[count] = c0 + s
@@ -462,13 +465,16 @@ class SeedRange:
 
     def __init__(self, fibers: FiberPass, shape: tuple[int, int, int]) -> None:
         self.fibers = fibers
-        self.evaluated = np.full(shape, np.nan)  # the force of each cell's stored state
-        self.stamp = np.zeros(shape, dtype=np.int64)
-        self.lt, self.lm, self.cos, self.fl, self.fpe = (np.empty(int(np.prod(shape))) for _ in range(5))
-        self.violation = np.empty(shape)
-        self.cells = np.empty(self.lm.size, dtype=np.int64)
-        self.mus, self.aux = np.empty(self.lm.size, dtype=np.int64), np.empty(self.lm.size, dtype=np.int64)
-        self.values = np.empty(self.lm.size)
+        size = int(np.prod(shape))
+        # two allocations (huge pages, as FiberPass.state): the per-cell state and the cell lists
+        real, index = np.empty((8, size)), np.empty((4, size), dtype=np.int64)
+        self.evaluated = real[0].reshape(shape)  # the force of each cell's stored state
+        self.evaluated.fill(np.nan)
+        self.lt, self.lm, self.cos, self.fl, self.fpe, self.values = real[1:7]
+        self.violation = real[7].reshape(shape)
+        self.stamp = index[0].reshape(shape)
+        self.stamp.fill(0)
+        self.cells, self.mus, self.aux = index[1:]
         self.iteration = 0
         size = min(BLOCK_CELLS, self.cells.size)
         self._buffers = {k: np.empty(size) for k in ("b", "lnorm", "fl", "fpe", "fv")}
