@@ -182,16 +182,16 @@ def _passive_finish(fmax, fpe_b, cos_b, out):
 # compiled stages over sample rows (S, M): the static optimization's linearization
 # ---------------------------------------------------------------------------------------------
 @njit(**_J)
-def _sample_geometry(force, rows, j0, j1, sample, fmax, lmt, vmt, ls, l0, height, strain_c, pennate, vmax,
-                     lnorm_b, cos_b, vnorm_b):
-    """l̃, cos α (and ṽ_qs = −cos α V_MT / V_max with pennation) of rows ``rows[j0:j1]`` from the
-    curve strains ``strain_c`` (the linearization's tendon: strain / strain scale applied here)."""
+def _sample_geometry(force, rows, j0, j1, sample, lmt, vmt, ls, l0, height, strain_scale, strain_c, pennate, vmax,
+                     fv_table, lnorm_b, cos_b, v_b):
+    """l̃, cos α of rows ``rows[j0:j1]`` from the curve strains ``strain_c`` (ε = strain / strain
+    scale), and into ``v_b`` ṽ_qs = −cos α V_MT / V_max (pennation) or f_V(ṽ_qs) from ``fv_table``."""
     m = force.shape[1]
     c = 0
     for j in range(j0, j1):
         s = sample[rows[j]]
         for i in range(m):
-            x = lmt[s, i] - ls[i] * (1.0 + strain_c[c])
+            x = lmt[s, i] - ls[i] * (1.0 + strain_c[c] / strain_scale[i])
             x_min = MIN_FIBER_PROJECTION * l0[i]
             if x < x_min:
                 x = x_min
@@ -199,8 +199,7 @@ def _sample_geometry(force, rows, j0, j1, sample, fmax, lmt, vmt, ls, l0, height
             cos_a = x / lm
             cos_b[c] = cos_a
             lnorm_b[c] = lm / l0[i]
-            if pennate:
-                vnorm_b[c] = -cos_a * vmt[s, i] / vmax[i]
+            v_b[c] = -cos_a * vmt[s, i] / vmax[i] if pennate else fv_table[s, i]
             c += 1
 
 
@@ -216,21 +215,13 @@ def _sample_force(force, rows, j0, j1, fmax, out):
 
 
 @njit(**_J)
-def _strain(strain_c, n, strain_scale, m):
-    for c in range(n):
-        strain_c[c] = strain_c[c] / strain_scale[c % m]
-
-
-@njit(**_J)
-def _sample_finish(rows, j0, j1, sample, fmax, fl_b, fpe_b, fv_b, fv_table, pennate, cos_b, active, passive):
+def _sample_finish(j0, j1, fmax, fl_b, fpe_b, fv_b, cos_b, active, passive):
     """A = max(F_max f_L f_V cos α, 0), P = F_max f_PE cos α into rows j0:j1 of ``active``, ``passive``."""
     m = fmax.size
     c = 0
     for j in range(j0, j1):
-        s = sample[rows[j]]
         for i in range(m):
-            f_v = fv_b[c] if pennate else fv_table[s, i]
-            a = fmax[i] * fl_b[c] * f_v * cos_b[c]
+            a = fmax[i] * fl_b[c] * fv_b[c] * cos_b[c]
             active[j, i] = 0.0 if a < 0.0 else a
             passive[j, i] = fmax[i] * fpe_b[c] * cos_b[c]
             c += 1
@@ -547,13 +538,13 @@ class SampleLinearization:
             b = {k: v[:cells] for k, v in self._buffers.items()}
             _sample_force(force, rows, j0, j1, q.fmax, b["a"])
             self.curves.tendon_force_length_inverse(b["a"], b["b"])
-            _strain(b["b"], cells, q.strain_scale, m)
-            _sample_geometry(force, rows, j0, j1, sample, q.fmax, q.lmt, q.mtu_velocity, q.ls, q.l0, q.height,
-                             b["b"], self.pennate, q.vmax, b["lnorm"], b["cos"], b["vnorm"])
+            _sample_geometry(force, rows, j0, j1, sample, q.lmt, q.mtu_velocity, q.ls, q.l0, q.height,
+                             q.strain_scale, b["b"], self.pennate, q.vmax, self.fv_table, b["lnorm"], b["cos"],
+                             b["vnorm"])
             self.curves.active_force_length(b["lnorm"], b["fl"])
             self.curves.passive_force_length(b["lnorm"], b["fpe"])
             if self.pennate:
                 self.curves.force_velocity(b["vnorm"], b["fv"])
-            _sample_finish(rows, j0, j1, sample, q.fmax, b["fl"], b["fpe"], b["fv"], self.fv_table, self.pennate,
-                           b["cos"], active, passive)
+            _sample_finish(j0, j1, q.fmax, b["fl"], b["fpe"], b["fv"] if self.pennate else b["vnorm"], b["cos"],
+                           active, passive)
         return active, passive
