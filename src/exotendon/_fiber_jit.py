@@ -65,16 +65,22 @@ class FiberState:
 # ---------------------------------------------------------------------------------------------
 # compiled stages over stiffness rows (K, M, N): rows[j0:j1] of ``force``, cells in block order
 # ---------------------------------------------------------------------------------------------
+@njit(inline="always", **_J)
+def _slack(x):
+    """np.maximum(x, 0.0): a tendon cannot push (F ≤ 0 is the slack length; NaN stays NaN, −0 → +0)."""
+    return x if x > 0.0 or x != x else 0.0
+
+
 @njit(**_J)
 def _normalized_force(force, rows, j0, j1, fmax, out):
-    """F / F_max of rows ``rows[j0:j1]`` of ``force`` (K, M, N), flat in ``out``."""
+    """max(F / F_max, 0) of rows ``rows[j0:j1]`` of ``force`` (K, M, N), flat in ``out``."""
     _, m, n = force.shape
     c = 0
     for j in range(j0, j1):
         r = rows[j]
         for i in range(m):
             for s in range(n):
-                out[c] = force[r, i, s] / fmax[i]
+                out[c] = _slack(force[r, i, s] / fmax[i])
                 c += 1
 
 
@@ -210,7 +216,7 @@ def _sample_force(force, rows, j0, j1, fmax, out):
     for j in range(j0, j1):
         r = rows[j]
         for i in range(m):
-            out[c] = force[r, i] / fmax[i]
+            out[c] = _slack(force[r, i] / fmax[i])
             c += 1
 
 
@@ -336,7 +342,7 @@ def _moved_cells(force, rows, fmax, evaluated, stamp, iteration, cells, mus, aux
                     cells[count] = (r * m + i) * n + s
                     mus[count] = i
                     aux[count] = s
-                    normalized[count] = f / fmax[i]
+                    normalized[count] = _slack(f / fmax[i])
                     count += 1
     return count
 

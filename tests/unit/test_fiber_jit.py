@@ -1,0 +1,148 @@
+"""The compiled fiber-state passes of the sweep (exotendon._fiber_jit) are their NumPy references
+bit for bit: the inverse dynamics (exotendon.muscle.inverse_dynamics), the static optimization's
+linearization (muscle.CompliantLinearization.coefficients) and the seed rule's force range (the
+relation F = cos α F_max (f_L f_V a + f_PE) at the inverse dynamics' fiber state, written out below
+in NumPy), for both tendons, both pennation models and both curve sets, on the calibration stored
+in tests/data. The seed pass re-evaluates only cells whose force moved: checked against a fresh
+evaluation after a change of a few cells."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from exotendon import muscle
+from exotendon._fiber_jit import FiberPass, SampleLinearization
+from exotendon._sweep_kernel import sweep_model
+from exotendon.calibration.results import Calibration
+from exotendon.curves import TENDON_STRAIN_AT_ONE_NORM_FORCE, get_curve_set
+from exotendon.numerics import periodic_derivative
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+FIELDS = ("activation", "tendon_length", "fiber_length", "fiber_velocity", "fiber_power", "mtu_power",
+          "metabolic_power")
+VARIANTS = [("compliant", "none", "luo2022"), ("rigid", "none", "luo2022"),
+            ("compliant", "constant_thickness", "luo2022"), ("compliant", "none", "degroote2016")]
+
+
+@pytest.fixture(scope="module")
+def model():
+    cal = Calibration.load(DATA / "sweep_calibration.json")
+    ts = json.loads((DATA / "sweep_calibration_timeseries.json").read_text())
+    stored = xr.Dataset({k: (("muscle", "cycle"), v) for k, v in ts.items()})
+    return sweep_model(dataclasses.replace(cal, timeseries=stored))
+
+
+def forces(model, k=6, seed=0):
+    """(k, M, N) forces around the calibration's: scaled by 0.5–1.5, one row with slack tendons."""
+    rng = np.random.default_rng(seed)
+    f = model.base_force[None] * rng.uniform(0.5, 1.5, (k,) + model.base_force.shape)
+    f[-1, :, ::7] = -5.0  # a tendon cannot push: F ≤ 0 is the slack length
+    f[-1, :, 3::7] = 0.0
+    return np.ascontiguousarray(f)
+
+
+def fibers(model, tendon, pennation, curves):
+    return FiberPass(model.lmt, model.vmt, model.arrays, get_curve_set(curves), tendon=tendon, pennation=pennation,
+                     stride_time=model.stride_time)
+
+
+def reference_range(model, force, tendon="compliant", pennation="none", curves="luo2022"):
+    """F(a = 0), F(a = 1) and the activation of ``force`` (K, M, N) at its own fiber state, NumPy."""
+    c, p = get_curve_set(curves), model.arrays
+    fmax, l0, ls = (np.asarray(a, dtype=float)[:, None] for a in (p.max_isometric_force, p.optimal_fiber_length,
+                                                                 p.tendon_slack_length))
+    h = np.asarray(p.fiber_thickness if pennation == "constant_thickness" else np.zeros(fmax.size))[:, None]
+    scale = TENDON_STRAIN_AT_ONE_NORM_FORCE / np.asarray(p.tendon_strain_at_one_norm_force, dtype=float)[:, None]
+    if tendon == "rigid":
+        lt = ls
+    else:
+        lt = ls * (1.0 + c.tendon_force_length_inverse(np.maximum(force / fmax, 0.0)) / scale)
+    x = np.maximum(model.lmt - lt, muscle.MIN_FIBER_PROJECTION * l0)
+    lm = np.hypot(x, h)
+    cos_a = x / lm
+    vm = cos_a * model.vmt if tendon == "rigid" else periodic_derivative(lm, model.stride_time)
+    vmax = np.asarray(p.max_fiber_velocity, dtype=float)[:, None]
+    denom = c.active_force_length(lm / l0) * c.force_velocity(-vm / vmax)
+    denom = np.where(np.abs(denom) < muscle.ACTIVE_MULTIPLIER_FLOOR, muscle.ACTIVE_MULTIPLIER_FLOOR, denom)
+    passive = cos_a * fmax * c.passive_force_length(lm / l0)
+    active = cos_a * fmax * denom
+    return passive, passive + active, (force - passive) / active
+
+
+@pytest.mark.parametrize("tendon, pennation, curves", VARIANTS)
+def test_state_is_the_inverse_dynamics_bit_for_bit(model, tendon, pennation, curves):
+    f = forces(model)
+    with np.errstate(all="ignore"):
+        got = fibers(model, tendon, pennation, curves).state(f)
+        ref = muscle.inverse_dynamics(model.lmt, f, model.arrays, stride_time=model.stride_time, curves=curves,
+                                      tendon=tendon, pennation=pennation, mtu_velocity=model.vmt)
+    for name in FIELDS:
+        np.testing.assert_array_equal(getattr(got, name), getattr(ref, name), err_msg=name)
+    assert np.any(ref.activation < 0)  # the negative activations of the slack row are exercised
+
+
+@pytest.mark.parametrize("tendon, pennation, curves", VARIANTS)
+def test_seed_range_is_the_reference_and_reevaluates_only_moved_cells(model, tendon, pennation, curves):
+    fp = fibers(model, tendon, pennation, curves)
+    f = forces(model, k=5, seed=1)
+    k, _, n = f.shape
+    memo = fp.seed_range(f.shape)
+    high = np.zeros_like(f)
+    dirty = np.zeros((k, n), dtype=bool)
+    rows = np.arange(k)
+    with np.errstate(all="ignore"):
+        violation = memo.update(f, rows, high, True, dirty)
+        low, hi, a = np.broadcast_arrays(*reference_range(model, f, tendon, pennation, curves))
+    np.testing.assert_array_equal(high, hi)
+    np.testing.assert_array_equal(violation, np.max(np.maximum(-a, a - 1.0), axis=(-2, -1)))
+    np.testing.assert_array_equal(fp.passive(f[2]), low[2])
+    np.testing.assert_array_equal(dirty, np.any(hi != 0.0, axis=1))
+    # move a few cells of rows 1 and 3 (and row 4, which is not in this update's rows)
+    g = f.copy()
+    g[1, 2, 40] *= 1.1
+    g[3, 0, 0] *= 0.9
+    g[3, 3, 99] *= 1.05
+    g[4] *= 1.2
+    before = high.copy()
+    dirty[:] = False
+    some = np.array([1, 2, 3])
+    with np.errstate(all="ignore"):
+        violation = memo.update(g, some, high, False, dirty)
+        _, hi_g, a_g = np.broadcast_arrays(*reference_range(model, g, tendon, pennation, curves))
+    expected = before.copy()
+    expected[some] = np.minimum(before[some], hi_g[some])
+    np.testing.assert_array_equal(high, expected)
+    np.testing.assert_array_equal(violation, np.max(np.maximum(-a_g, a_g - 1.0), axis=(-2, -1))[some])
+    np.testing.assert_array_equal(dirty, np.any(high != before, axis=1))
+    assert not dirty[[0, 2, 4]].any()
+    # the final state from the stored fiber state (row 4 never evaluated at g) is the state
+    with np.errstate(all="ignore"):
+        via_memo, fresh = fp.state(g, memo), fp.state(g)
+    for name in FIELDS:
+        np.testing.assert_array_equal(getattr(via_memo, name), getattr(fresh, name), err_msg=name)
+
+
+@pytest.mark.parametrize("pennation", ["none", "constant_thickness"])
+def test_sample_linearization_is_compliant_linearization_bit_for_bit(model, pennation):
+    q = muscle.CompliantLinearization.at(model.lmt, model.vmt, model.arrays, curves=model.curves,
+                                         pennation=pennation)
+    f = forces(model, k=4, seed=2)
+    force = np.ascontiguousarray(np.moveaxis(f, -1, -2).reshape(-1, f.shape[1]))  # (K·N, M) rows
+    sample = np.tile(np.arange(f.shape[2]), f.shape[0])
+    lin = SampleLinearization(q, sample.size)
+    rows = np.flatnonzero(np.arange(sample.size) % 3 != 1)
+    with np.errstate(all="ignore"):
+        active, passive = lin.coefficients(force, rows, sample)
+        ref_a, ref_p = q.coefficients(force[rows], sample[rows])
+    np.testing.assert_array_equal(active, ref_a)
+    np.testing.assert_array_equal(passive, ref_p)
+    out = (np.empty((2, force.shape[1])), np.empty((2, force.shape[1])))
+    a2, _ = lin.coefficients(force[[5, 9]], np.arange(2), sample[[5, 9]], out=out)
+    assert a2 is out[0]
+    np.testing.assert_array_equal(a2, q.coefficients(force[[5, 9]], sample[[5, 9]])[0])
