@@ -234,8 +234,8 @@ def _sample_finish(j0, j1, fmax, fl_b, fpe_b, fv_b, cos_b, active, passive):
 
 
 class FiberPass:
-    """The compiled fiber-state passes of one sweep model (parameters, curves and the block
-    buffers, built once; the passes are not re-entrant: one thread per instance).
+    """The compiled fiber-state passes of one sweep model (parameters and curves, built once; each
+    pass allocates its own block buffers, so concurrent passes on one instance are safe).
 
     ``lmt``, ``vmt`` (M, N) [m, m/s] are the MTU length and velocity over the cycle, ``arrays``
     the muscles' :class:`~exotendon.parameters.MuscleArrays`, ``curves`` the curve set,
@@ -258,14 +258,18 @@ class FiberPass:
         self.fd4 = _fd4()
         self.step = float(stride_time) / n
         self.block_rows = max(1, BLOCK_CELLS // (m * n))
-        size = self.block_rows * m * n
-        self._buffers = {k: np.empty(size) for k in ("a", "b", "lt", "lm", "cos", "lnorm", "vm", "vnorm", "fl",
-                                                      "fpe", "fv", "fme")}
 
-    def _fiber(self, force: np.ndarray, rows: np.ndarray, j0: int, j1: int) -> dict[str, np.ndarray]:
-        """Stage 1 and the curves of rows ``rows[j0:j1]``: buffers trimmed to the block."""
+    def _buffers(self) -> dict[str, np.ndarray]:
+        """A pass's block buffers (one set per call: the instance is shared by the model's users)."""
+        size = self.block_rows * self.lmt.size
+        block = np.empty((12, size))
+        return dict(zip(("a", "b", "lt", "lm", "cos", "lnorm", "vm", "vnorm", "fl", "fpe", "fv", "fme"), block))
+
+    def _fiber(self, force: np.ndarray, rows: np.ndarray, j0: int, j1: int,
+               buffers: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Stage 1 and the curves of rows ``rows[j0:j1]``: ``buffers`` trimmed to the block."""
         cells = (j1 - j0) * self.lmt.size
-        b = {k: v[:cells] for k, v in self._buffers.items()}
+        b = {k: v[:cells] for k, v in buffers.items()}
         if self.compliant:
             _normalized_force(force, rows, j0, j1, self.fmax, b["a"])
             self.curves.tendon_force_length_inverse(b["a"], b["b"])
@@ -297,11 +301,12 @@ class FiberPass:
         if memo is not None:
             memo.refresh(force, rows)
         cells = self.lmt.size
+        buffers = self._buffers()
         for j0, j1 in self._blocks(rows):
             if memo is None:
-                b = self._fiber(force, rows, j0, j1)
+                b = self._fiber(force, rows, j0, j1, buffers)
             else:
-                b = {k: v[:(j1 - j0) * cells] for k, v in self._buffers.items()}
+                b = {k: v[:(j1 - j0) * cells] for k, v in buffers.items()}
                 b.update({k: getattr(memo, k)[j0 * cells:j1 * cells] for k in ("lt", "lm", "cos", "fl", "fpe")})
                 self._velocity(b, j1 - j0)
             self.curves.metabolic_rate(b["vnorm"], b["fme"])
@@ -316,7 +321,8 @@ class FiberPass:
 
     def passive(self, force: np.ndarray) -> np.ndarray:
         """F at a = 0, cos α F_max f_PE [N], at the fiber state of forces ``force`` (M, N) (pointwise)."""
-        b = self._fiber(np.ascontiguousarray(force[None], dtype=float), np.zeros(1, dtype=np.int64), 0, 1)
+        b = self._fiber(np.ascontiguousarray(force[None], dtype=float), np.zeros(1, dtype=np.int64), 0, 1,
+                        self._buffers())
         out = np.empty(force.size)
         _passive_finish(self.fmax, b["fpe"], b["cos"], out)
         return out.reshape(force.shape)
