@@ -4,7 +4,8 @@ For 101 and 1001 stiffnesses (0–1000 N·m/rad) in the three redistributions (`
 ``static_optimization`` with the compliant tendon, and the same with ``knee_balance``) it times
 
 * the kernel alone (``_sweep_kernel.seed_kernel`` / ``static_optimization_kernel``: the
-  redistribution, the compliant fixed point and the final inverse dynamics), and
+  redistribution, the compliant fixed point and the final inverse dynamics, all compiled:
+  ``_sweep_jit``, ``_qp_jit`` and the fiber-state passes of ``_fiber_jit``), and
 * the whole ``sweep()`` (kernel + continuous optimum + Dataset assembly),
 
 on a FIXED calibration (tests/data/sweep_calibration.json, the default calibration of main
@@ -17,8 +18,9 @@ Beside each figure, measured in the same run with the repeats interleaved:
   ``git archive`` and run in its own worker process; ``--previous ''`` leaves it out) and the
   ratio previous / current;
 * a plain NumPy pass over the same arrays: one compliant inverse dynamics
-  (:func:`exotendon.muscle.inverse_dynamics`) of the (K, M, N) block, and the ratio
-  sweep / pass (what the sweep costs in units of one pass over its result).
+  (:func:`exotendon.muscle.inverse_dynamics`, the reference of the kernels' compiled final pass)
+  of the (K, M, N) block, and the ratio sweep / pass (what the sweep costs in units of one pass
+  over its result).
 
 CPU time (the steadier figure on a shared machine); min and median of ``--repeats``. The
 compiled (numba) kernels are called once on a 2-stiffness grid before the clock starts; what
@@ -38,6 +40,7 @@ import dataclasses
 import json
 import pstats
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -201,7 +204,7 @@ def main() -> None:
     if args.profile:
         table = cases(args.calibrate)
         for mode in MODES:
-            prof = cProfile.Profile()
+            prof = cProfile.Profile(time.process_time)  # CPU time, as the table
             prof.enable()
             table[f"{mode}:1001:kernel"]()
             prof.disable()
