@@ -114,11 +114,12 @@ _COMPILE_PROBE = """
 import json, sys, time
 sys.path.insert(0, {bench!r})
 import numpy as np
-t = time.perf_counter()
+clock = time.process_time  # CPU time: the compilation is single-threaded, the machine shared
+t = clock()
 from bench_sweep import fixed_calibration
 from exotendon import _sweep_kernel as kernel
 from exotendon.spring import LinearTorsionalSpring
-out = {{"import": time.perf_counter() - t}}
+out = {{"import": clock() - t}}
 model = kernel.sweep_model(fixed_calibration())
 m = np.asarray(LinearTorsionalSpring().moment(model.hip, np.array([0.0, 100.0])), dtype=float)
 for name, call in (("seed", lambda: kernel.seed_kernel(model, m)),
@@ -126,18 +127,18 @@ for name, call in (("seed", lambda: kernel.seed_kernel(model, m)),
                        model, m, knee_balance=False, max_iterations=50, tolerance=1e-2)),
                    ("knee_balance", lambda: kernel.static_optimization_kernel(
                        model, m, knee_balance=True, max_iterations=50, tolerance=1e-2))):
-    t = time.perf_counter()
+    t = clock()
     call()
-    first = time.perf_counter() - t
-    t = time.perf_counter()
+    first = clock() - t
+    t = clock()
     call()
-    out[name] = first - (time.perf_counter() - t)
+    out[name] = first - (clock() - t)
 print(json.dumps(out))
 """
 
 
-def compile_cost() -> None:
-    """The compiled kernels' first-call cost [s, wall] in fresh processes: numba cache empty, then
+def compile_cost(src: Path = ROOT / "src") -> None:
+    """The compiled kernels' first-call cost [s, CPU] in fresh processes: numba cache empty, then
     with the cache the first process wrote (NUMBA_CACHE_DIR = a temporary folder)."""
     import os
     import subprocess
@@ -145,7 +146,7 @@ def compile_cost() -> None:
 
     probe = _COMPILE_PROBE.format(bench=str(Path(__file__).resolve().parent))
     with tempfile.TemporaryDirectory(prefix="exotendon-numba-") as tmp:
-        env = dict(os.environ, NUMBA_CACHE_DIR=tmp, PYTHONPATH=str(ROOT / "src"))
+        env = dict(os.environ, NUMBA_CACHE_DIR=tmp, PYTHONPATH=str(src))
         rows = []
         for label in ("cache empty", "from the cache"):
             res = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True)
@@ -153,7 +154,7 @@ def compile_cost() -> None:
                 print(f"compile probe failed: {res.stderr.strip().splitlines()[-1:]}")
                 return
             rows.append((label, json.loads(res.stdout.strip().splitlines()[-1])))
-    print("first call of the compiled kernels, 2 stiffnesses, fresh process [s wall] "
+    print("first call of the compiled kernels, 2 stiffnesses, fresh process [s CPU] "
           "(first call − second call; the module import includes numba's):")
     for label, r in rows:
         print(f"  {label:15s} " + "  ".join(f"{k} {v:6.2f}" for k, v in r.items())
