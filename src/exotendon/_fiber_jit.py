@@ -11,12 +11,30 @@ arithmetic is that of the NumPy reference each pass replaces, in the same order:
 * :meth:`FiberPass.state` — :func:`exotendon.muscle.inverse_dynamics` (fiber length, periodic
   fiber velocity, activation, powers, the luo2022 metabolic power of eqs. 12–14) at forces
   (K, M, N), returned as a :class:`FiberState`;
-* :meth:`FiberPass.force_range` — the seed rule's a = 1 force update and activation bounds
-  (``_sweep_kernel`` docs), and :meth:`FiberPass.passive` its a = 0 force;
-* :meth:`FiberPass.coefficients` — :meth:`exotendon.muscle.CompliantLinearization.coefficients`.
+* :class:`SeedRange` — the seed rule's a = 1 force update and activation bounds
+  (``_sweep_kernel.seed_kernel``), re-evaluated only where the forces moved, and
+  :meth:`FiberPass.passive` its a = 0 force;
+* :class:`SampleLinearization` — :meth:`exotendon.muscle.CompliantLinearization.coefficients`.
 
 So the sweep's answers are unchanged bit for bit (tests/unit/test_fiber_jit.py compares each
 pass with its reference on the stored calibration, with ``array_equal``).
+
+Examples
+--------
+>>> import numpy as np
+>>> from exotendon.curves import get_curve_set
+>>> from exotendon.muscle import inverse_dynamics
+>>> from exotendon.parameters import luo2022_subject
+>>> m = luo2022_subject().arrays()
+>>> t = np.arange(50) / 50
+>>> lmt = (m.tendon_slack_length * 1.02 + m.optimal_fiber_length)[:, None] + 0.01 * np.sin(2 * np.pi * t)
+>>> vmt = 0.01 * 2 * np.pi * np.cos(2 * np.pi * t) / 1.1 + np.zeros((4, 1))
+>>> force = np.full((3, 4, 50), 400.0) * np.array([1.0, 1.5, 2.0])[:, None, None]
+>>> state = FiberPass(lmt, vmt, m, get_curve_set("luo2022"), tendon="compliant", pennation="none",
+...                   stride_time=1.1).state(force)
+>>> ref = inverse_dynamics(lmt, force, m, stride_time=1.1, mtu_velocity=vmt)
+>>> bool(np.array_equal(state.activation, ref.activation)), state.metabolic_power.shape
+(True, (3, 4, 50))
 """
 
 from __future__ import annotations
