@@ -277,9 +277,10 @@ class FiberPass:
         self.step = float(stride_time) / n
         self.block_rows = max(1, BLOCK_CELLS // (m * n))
 
-    def _buffers(self) -> dict[str, np.ndarray]:
-        """A pass's block buffers (one set per call: the instance is shared by the model's users)."""
-        size = self.block_rows * self.lmt.size
+    def _buffers(self, nrows: int) -> dict[str, np.ndarray]:
+        """A pass's block buffers for ``nrows`` rows (one set per call: the instance is shared by the
+        model's users)."""
+        size = min(self.block_rows, max(nrows, 1)) * self.lmt.size
         block = np.empty((12, size))
         return dict(zip(("a", "b", "lt", "lm", "cos", "lnorm", "vm", "vnorm", "fl", "fpe", "fv", "fme"), block))
 
@@ -319,7 +320,7 @@ class FiberPass:
         if memo is not None:
             memo.refresh(force, rows)
         cells = self.lmt.size
-        buffers = self._buffers()
+        buffers = self._buffers(rows.size)
         for j0, j1 in self._blocks(rows):
             if memo is None:
                 b = self._fiber(force, rows, j0, j1, buffers)
@@ -340,7 +341,7 @@ class FiberPass:
     def passive(self, force: np.ndarray) -> np.ndarray:
         """F at a = 0, cos α F_max f_PE [N], at the fiber state of forces ``force`` (M, N) (pointwise)."""
         b = self._fiber(np.ascontiguousarray(force[None], dtype=float), np.zeros(1, dtype=np.int64), 0, 1,
-                        self._buffers())
+                        self._buffers(1))
         out = np.empty(force.size)
         _passive_finish(self.fmax, b["fpe"], b["cos"], out)
         return out.reshape(force.shape)
