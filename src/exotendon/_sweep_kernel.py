@@ -318,10 +318,13 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     The bounds (each muscle's force at a = 0 and a = 1) depend on the fiber state, which depends
     on the forces (compliant tendon): a fixed point. Start from the calibration's state; each
     iteration applies the bounded rule with the bounds of the current state, recomputes the
-    state at the new forces (only the stiffness rows that moved) and stops a row when its
-    forces change by ≤ :data:`SEED_FORCE_TOLERANCE` and every activation is in [0, 1]. The a = 0
-    force is solved once (:func:`passive_floor`); the a = 1 force is only lowered after
-    :data:`SEED_PLAIN_ITERATIONS` plain steps.
+    state at the new forces (only the stiffness rows still iterating, and in those only the
+    cells whose force moved: :class:`exotendon._fiber_jit.SeedRange`; the rule only at samples
+    whose bounds changed) and stops a row when its forces change by ≤
+    :data:`SEED_FORCE_TOLERANCE` and every activation is in [0, 1]. The a = 0 force is solved
+    once (:func:`passive_floor`); the a = 1 force is only lowered after
+    :data:`SEED_PLAIN_ITERATIONS` plain steps. All of it compiled and exact (the same bits as the
+    NumPy passes it replaced).
     """
     k, n = m_j.shape
     arm = model.arm_hip
