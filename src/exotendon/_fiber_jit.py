@@ -489,7 +489,7 @@ class SeedRange:
         self.fibers = fibers
         size = int(np.prod(shape))
         # two allocations (huge pages, as FiberPass.state): the per-cell state and the cell lists
-        real, index = np.empty((8, size)), np.empty((4, size), dtype=np.int64)
+        real, index = np.empty((8, size)), np.empty((4, size), dtype=np.int32)  # K·M·N < 2³¹
         self.evaluated = real[0].reshape(shape)  # the force of each cell's stored state
         self.evaluated.fill(np.nan)
         self.lt, self.lm, self.cos, self.fl, self.fpe, self.values = real[1:7]
