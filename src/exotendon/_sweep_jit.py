@@ -100,7 +100,7 @@ NO_FLEXOR_DEMAND = 2
 _LO, _HI, _AF, _NEWF, _W1, _W2, _ROOM, _GIVEN, _MORE, _OPEN, _COL = range(3, 14)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _water_fill(ws, amount, w_row, room_row, given_row, g, rounds, unmet):
     """Share ``amount`` ≥ 0 among ``g`` muscles in proportion to the weights ``ws[w_row]`` ≥ 0,
     each capped at its room ``ws[room_row]``; a capped muscle's excess goes to the others in
