@@ -163,17 +163,15 @@ class Luo2022Blocks(CurveBlocks):
         return np.divide(out, LUO2022_TENDON_RATE, out=out)
 
     def active_force_length(self, lt: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """f_L = exp(−|(l̃^0.87 − 1)/0.39|^3.19) for l̃ ≥ 0 (the reference's NaN below 0 as well)."""
+        """f_L = exp(−|(l̃^0.87 − 1)/0.39|^3.19) for l̃ ≥ 0; NaN below 0 as the reference's
+        (there l̃^0.87 is NaN already)."""
         np.power(lt, LUO2022_FL_LENGTH_EXPONENT, out=out)
         np.subtract(out, 1.0, out=out)
         np.divide(out, LUO2022_FL_WIDTH, out=out)
         np.abs(out, out=out)
         np.power(out, LUO2022_FL_SHAPE_EXPONENT, out=out)
         np.negative(out, out=out)
-        np.exp(out, out=out)
-        if np.any(lt < 0.0):  # never in the sweep (l̃ = L_M / l0 > 0); kept exact anyway
-            out[lt < 0.0] = np.nan
-        return out
+        return np.exp(out, out=out)
 
     def passive_force_length(self, lt: np.ndarray, out: np.ndarray) -> np.ndarray:
         """f_PE = 0.0238 exp(5.31 (l̃ − 1)) for l̃ > 1, else 0."""

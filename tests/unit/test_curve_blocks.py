@@ -19,7 +19,7 @@ def _grid(lo: float, hi: float, *edges: float) -> np.ndarray:
     return np.concatenate([np.linspace(lo, hi, 100_001), near, [0.0, -0.0, np.nan]])
 
 
-LENGTHS = _grid(0.0, 2.5, 1.0, 0.2, 1.8, 1e-300)
+LENGTHS = _grid(-0.5, 2.5, 1.0, 0.2, 1.8, 1e-300, -1e-300)  # l̃ < 0: NaN (f_L), 0 (f_PE)
 VELOCITIES = _grid(-3.0, 3.0, 0.0, 1.0, -1.0, -0.25)
 FORCES = _grid(-1.0, 5.0, 0.0, 1.0, -0.2)
 CASES = [("tendon_force_length_inverse", FORCES), ("active_force_length", LENGTHS),
