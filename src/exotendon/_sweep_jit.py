@@ -19,6 +19,14 @@ from ._qp_jit import qp_row, scratch
 
 __all__ = ["consistency_check", "relax_and_solve"]
 
+#: Seed rule: a baseline activation within this distance of [0, 1] counts as inside, as a
+#: fraction of the muscle's a = 0 … 1 moment range. Equal to the calibration's
+#: ACTIVATION_TOLERANCE (its step-I activations are in [0, 1] to that tolerance;
+#: tests/unit/test_stiffness_sweep.py checks they agree): without it a baseline at a = −6e-7
+#: was clipped to a = 0 and the 6e-6 N·m counted as a shortfall at every J > 0, even where
+#: the spring gives no moment (docs/sweep.md, "Mode seed").
+BASELINE_SLACK = 1e-6
+
 
 @njit(cache=True, error_model="numpy")
 def consistency_check(rows, force, activation, active, passive, residual, best, last_gain, pinned,
@@ -156,8 +164,10 @@ def seed_sample(m_j, fi, ei, unmet, ws):
         ws[_LO, i] = lo
         ws[_HI, i] = hi
         c = min(max(b, lo), hi)
-        # a baseline outside its range by round-off only is inside
-        ws[_COL, i] = b if abs(c - b) <= unmet * (1.0 + abs(b)) else c
+        # a baseline outside its range by round-off only, or by less than the calibration's
+        # activation tolerance (BASELINE_SLACK of the a = 0 … 1 range), is inside
+        d = abs(c - b)
+        ws[_COL, i] = b if (d <= unmet * (1.0 + abs(b)) or d <= BASELINE_SLACK * (hi - lo)) else c
     pos = max(m_j, 0.0)
     neg = max(-m_j, 0.0)
     t = 0.0

@@ -606,3 +606,25 @@ def test_muscle_without_hip_or_knee_arm_stays_at_zero_activation():
     assert r.feasible.all()
     np.testing.assert_array_equal(r.activation[:, 1], 0.0)
     np.testing.assert_allclose(r.knee_moment, [-3.0, -6.0], atol=1e-9)
+
+
+def test_bounded_seed_keeps_a_baseline_within_the_activation_tolerance_of_its_range():
+    """A calibrated baseline a hair below a = 0 (within the calibration's ACTIVATION_TOLERANCE,
+    e.g. a = −6e-7 after the step-I solve) is inside its range: with no spring moment the rule
+    leaves it unchanged and reports no shortfall. Beyond the tolerance it is still clipped and
+    counted (docs/sweep.md, "Mode seed"; regression of the paper model's 85 % GC sample, which
+    was infeasible at every J > 0)."""
+    from exotendon import _sweep_jit
+    from exotendon.calibration import ACTIVATION_TOLERANCE
+
+    assert _sweep_jit.BASELINE_SLACK == ACTIVATION_TOLERANCE
+    q = np.array([[5.0], [2.0], [0.0], [0.0]])
+    h = np.array([[60.0], [40.0], [-20.0], [-30.0]])
+    for a_rf, expect_short in ((-6e-7, 0.0), (-1e-4, True)):
+        base = np.array([[30.0], [2.0 + a_rf * 38.0], [-5.0], [-15.0]])
+        new, shortfall, *_ = bounded_seed(base, np.array([0.0]), q, h, FLEXOR_MASK)
+        if expect_short is True:
+            assert abs(shortfall[0]) == pytest.approx(1e-4 * 38.0, rel=1e-6)
+        else:
+            assert shortfall[0] == 0.0
+            np.testing.assert_array_equal(new, base)
