@@ -45,6 +45,10 @@ MODELS = (("subject", "subject anatomy, improved (default)"),
           ("paper_variant", "paper variant (paper's model, 8 unknowns)"))
 GAITS = (("default", "default cycle"), ("rajagopal2016", "rajagopal2016"))
 SEEDS = (0, 1, 2, 3, 4)
+#: Fraction of F_max above which a muscle counts as loaded (its fiber length then means something).
+LOADED = 0.01
+#: Early stance [% GC], where the hip extensors work.
+EARLY_STANCE = (0.0, 15.0)
 COARSE = np.arange(0.0, pc.J_MAX + pc.COARSE_STEP, pc.COARSE_STEP)
 
 # ---------------------------------------------------------------------------- pure helpers
@@ -74,6 +78,22 @@ def optimum_cell(j_opt: float, e_opt: float, e0: float, *, show_e0: bool = False
     if float(j_opt) == 0.0:
         return f"J = 0{tail}"
     return f"{j_opt:.1f} N·m/rad, {pc.fmt_value(percent_change(e_opt, e0), '+.2f')} %{tail}"
+
+
+def loaded_minimum(stretch: np.ndarray, force: np.ndarray, max_force: np.ndarray) -> np.ndarray:
+    """Per muscle (rows), the smallest ``stretch`` over the samples whose ``force`` ≥ ``LOADED`` F_max.
+
+    A slack MTU (no force) leaves the compliant fiber's length undetermined, so those samples do
+    not count; NaN for a muscle never loaded.
+    """
+    loaded = np.asarray(force) >= LOADED * np.asarray(max_force, dtype=float)[:, None]
+    return np.where(loaded.any(axis=1), np.where(loaded, np.asarray(stretch, dtype=float), np.inf).min(axis=1), np.nan)
+
+
+def window_mask(cycle: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """Inclusive window of the ``cycle`` coordinate [% GC], as ``paper_claims.window``."""
+    cycle = np.asarray(cycle, dtype=float)
+    return (cycle >= lo) & (cycle <= hi)
 
 
 def slashed(values: Mapping[str, float], fmt: str = ".2f") -> str:
@@ -143,9 +163,16 @@ def decompositions(cals: Mapping) -> dict:
         for m in ("subject", "paper_model"):
             one = sweep(cals[g, m], np.array([0.0]), redistribution="static_optimization")
             d = decompose(cals[g, m], one, stiffness=0.0)
-            l0 = np.asarray(cals[g, m].muscles.arrays().optimal_fiber_length, dtype=float)
-            lf = one["fiber_length"].isel(stiffness=0).transpose("muscle", ...).values
-            d["min_fiber_stretch"] = dict(zip(cals[g, m].muscles.names, map(float, (lf / l0[:, None]).min(axis=1))))
+            arrays = cals[g, m].muscles.arrays()
+            names = cals[g, m].muscles.names
+            row = one.isel(stiffness=0)
+            stretch = row["fiber_length"].transpose("muscle", ...).values / np.asarray(arrays.optimal_fiber_length)[:, None]
+            force = row["mtu_force"].transpose("muscle", ...).values
+            d["min_loaded_stretch"] = dict(zip(names, map(float, loaded_minimum(
+                stretch, force, np.asarray(arrays.max_isometric_force, dtype=float)))))
+            early = window_mask(row["cycle"].values, *EARLY_STANCE)
+            d["early_stance_moment"] = dict(zip(names, map(float, row["muscle_moment"].transpose("muscle", ...).values[:, early].mean(axis=1))))
+            d["early_stance_measured"] = float(np.asarray(cals[g, m].gait.hip_moment)[early].mean() * d["mass"])
             out[g, m] = d
     return out
 
@@ -165,8 +192,8 @@ def decomposition_lines(decs: Mapping) -> list[str]:
                    f"({share(w['active_flexor'], w['measured']):.0f} %) | {pc.fmt_value(w['active_extensor'], '.2f')} |")
     out.append("")
     for g, m, label in rows:
-        lo, hi = decs[g, m]["min_fiber_stretch"], decs[g, m]["max_fiber_stretch"]
-        out.append(f"* fiber length over the cycle [l0] (smallest–largest), {label}: " +
+        lo, hi = decs[g, m]["min_loaded_stretch"], decs[g, m]["max_fiber_stretch"]
+        out.append(f"* fiber length [l0], smallest while loaded (MTU force ≥ {LOADED:g} F_max) – largest over the cycle, {label}: " +
                    ", ".join(f"{pc.SHORT[k]} {lo[k]:.2f}–{hi[k]:.2f}" for k in MUSCLES))
     return out
 
@@ -178,6 +205,12 @@ def peak_force_lines(decs: Mapping) -> list[str]:
     for k in MUSCLES:
         out.append(f"| {k.replace('_', ' ')} | " + " | ".join(
             f"{decs[c]['peak_force'][k]:.0f} N at {decs[c]['peak_phase'][k]:.0f} %" for c in cols) + " |")
+    out.append("")
+    for c in cols:
+        d = decs[c]
+        out.append(f"* {c[0]}, {c[1]}: hip moment in {EARLY_STANCE[0]:g}–{EARLY_STANCE[1]:g} % GC, mean [N·m]: measured "
+                   f"{pc.fmt_value(d['early_stance_measured'], '.1f')}; " +
+                   ", ".join(f"{pc.SHORT[k]} {pc.fmt_value(d['early_stance_moment'][k], '.1f')}" for k in MUSCLES))
     return out
 
 
