@@ -138,6 +138,21 @@ def fit_tables(cals: Mapping) -> list[str]:
     return out
 
 
+def factor_lines(cals: Mapping) -> list[str]:
+    """The default calibration's muscle parameters over its subject model's (``start_muscles``):
+    F_max (strength factor × m or n), l0 and tendon slack after step I."""
+    out = [""]
+    for g, glabel in GAITS:
+        c = cals[g, "subject"]
+        now, start = c.muscles.arrays(), c.start_muscles.arrays()
+        ratio = {k: dict(zip(c.muscles.names, np.asarray(getattr(now, k), float) / np.asarray(getattr(start, k), float)))
+                 for k in ("max_isometric_force", "optimal_fiber_length", "tendon_slack_length")}
+        out.append(f"* {glabel}, default calibration / subject model, IL / RF / GM / HA: F_max ×"
+                   f"{slashed(ratio['max_isometric_force'])}, l0 ×{slashed(ratio['optimal_fiber_length'])}, "
+                   f"tendon slack ×{slashed(ratio['tendon_slack_length'])}")
+    return out
+
+
 def seed_lines(cycles: Mapping, cals: Mapping) -> list[str]:
     from exotendon import calibrate
 
@@ -259,7 +274,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     cals = calibrations(cycles)
     decs = decompositions(cals)
     lines = [f"Run {pc.stamp()}: `python scripts/anatomy_doc_numbers.py{' --no-seeds' if '--no-seeds' in argv else ''}`.",
-             "", "## Fits (calibrate, seed 0)", *fit_tables(cals)]
+             "", "## Fits (calibrate, seed 0)", *fit_tables(cals), *factor_lines(cals)]
     if "--no-seeds" not in argv:
         lines += ["", "## Seed spread (min–max (mean ± sd))", *seed_lines(cycles, cals)]
     lines += ["", "## Passive / active decomposition, 35–65 % GC, static optimization, J = 0 [N·m]",
