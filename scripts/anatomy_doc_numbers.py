@@ -7,11 +7,13 @@ depends on the calibration:
 * the fit table per anatomy and variant, on the default cycle and on rajagopal2016 (seed 0):
   joint R², Pearson r², RMSE, per-muscle Pearson r² of the step-H activation against the
   processed EMG envelope (``metrics.emg_pearson_r2``, issue 11's muscle-level metric), J at J = 0;
+* the default calibration's F_max, l0 and tendon slack over its subject model's (``start_muscles``);
 * the spread over seeds 0–4 of the default calibration on both cycles (as
   tests/validation/test_calibration_emg_validation.py computes it; ``--no-seeds`` skips it);
-* the passive / active decomposition in 35–65 % GC, the largest fiber stretch and the peak MTU
-  forces, all at J = 0 with static optimization (``exotendon.moment_decomposition.decompose``,
-  as tests/validation/test_anatomical_model.py);
+* the passive / active decomposition in 35–65 % GC, the fiber length range (smallest while loaded,
+  largest over the cycle), the peak MTU forces and the early-stance (0–15 % GC) muscle moments,
+  all at J = 0 with static optimization (``exotendon.moment_decomposition.decompose``, as
+  tests/validation/test_anatomical_model.py);
 * the paper's model's calibrated moment arms at +30° hip flexion;
 * the sweep's optimum (0:10:1000 N·m/rad, both redistribution modes, continuous optimum).
 
@@ -20,8 +22,8 @@ model=ModelSettings(anatomy="paper"))`` (the paper's model, improved) and ``cali
 variant="paper")`` (the paper variant, 8 unknowns), for ``load_gait()`` and
 ``read_gait(EXOTENDON_SHARED_DATA / "rajagopal2016_walk")``.
 
-Run: ``python scripts/anatomy_doc_numbers.py [--no-seeds]`` (≈ 55 s of CPU with the seeds,
-≈ 25 s without, on a 2-core machine). Helpers shared with scripts/paper_claims.py (the stamp,
+Run: ``python scripts/anatomy_doc_numbers.py [--no-seeds]`` (≈ 45 s of CPU with the seeds,
+≈ 20 s without, on a 2-core machine). Helpers shared with scripts/paper_claims.py (the stamp,
 number formatting) are imported from it.
 """
 
