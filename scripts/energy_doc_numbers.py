@@ -75,7 +75,7 @@ def main() -> None:
     t0 = time.process_time()
     cycles = adn.gaits()
     cals = {g: calibrate(cycles[g], seed=0) for g in cycles}
-    lines = [f"Run {pc.stamp()}: `python scripts/energy_doc_numbers.py`.", "",
+    lines = [f"Run {pc.stamp()}: `python scripts/energy_doc_numbers.py{' --probes' if '--probes' in sys.argv else ''}`.", "",
              "| subject | model | energy at J = 0 (J) | J* (N·m/rad) | energy at J* (J) | change at J* |",
              "|---|---|---|---|---|---|"]
     so_lines, kernel_lines = [], []
