@@ -162,9 +162,14 @@ def test_feasible_optimum_is_restricted_to_feasible_cells(maps):
     total = dm["total_metabolic_energy"].values
     frac = dm["infeasible_fraction"].values
     assert np.any(frac == 0.0) and np.any(frac > 0.0)
-    # on this calibration the unconstrained optimum is in an infeasible cell
-    assert float(dm["optimum_infeasible_fraction"]) > 0.0
+    # Until the seed rule's BASELINE_SLACK (a calibrated activation of -6e-7 counted as a
+    # shortfall) the unconstrained optimum of this map sat in a cell infeasible by that one
+    # sample; now it is feasible, and then the two optima coincide. The restriction itself is
+    # exercised where it binds in test_feasible_optimum_skips_a_better_infeasible_cell.
     assert float(dm["feasible_optimum_infeasible_fraction"]) == 0.0
+    if float(dm["optimum_infeasible_fraction"]) == 0.0:
+        assert float(dm["feasible_optimum_energy"]) == float(dm["optimum_energy"])
+        assert float(dm["feasible_optimum_stiffness"]) == float(dm["optimum_stiffness"])
     best = np.where(frac == 0.0, total, np.inf)
     i, k = np.unravel_index(np.argmin(best), best.shape)
     # bounded seed rule: no saving comes from an activation outside [0, 1], so on this
@@ -176,6 +181,20 @@ def test_feasible_optimum_is_restricted_to_feasible_cells(maps):
     else:
         assert float(dm["feasible_optimum_engagement_angle"]) == GRID_T[i]
     assert float(dm["feasible_optimum_energy"]) >= float(dm["optimum_energy"])
+
+
+def test_feasible_optimum_skips_a_better_infeasible_cell():
+    """The grid minimum over allowed cells (design_map's optimum rule) skips a lower cell that is
+    not allowed, and falls back to "no spring" (J = 0, angle undefined) when no allowed cell
+    beats the reference."""
+    stiffness = np.array([0.0, 20.0, 40.0])
+    energy = np.array([[50.0, 48.0, 40.0],    # 40 at J = 40: the lowest, but not allowed
+                       [50.0, 45.0, 47.0]])
+    allowed = np.array([[True, True, False], [True, True, True]])
+    assert D._grid_minimum(energy, stiffness, np.ones_like(allowed), 50.0) == (0, 2)
+    assert D._grid_minimum(energy, stiffness, allowed, 50.0) == (1, 1)
+    assert D._grid_minimum(energy, stiffness, allowed, 44.0) == (None, 0)
+    assert D._grid_minimum(energy, stiffness, np.zeros_like(allowed), 50.0) is None
 
 
 def test_no_spring_helps_gives_zero_stiffness_and_undefined_angle(maps):
