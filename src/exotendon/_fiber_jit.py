@@ -1,0 +1,581 @@
+"""Compiled fiber-state passes of the stiffness sweep (issue 13): the compliant (or rigid) inverse
+dynamics at the sweep's forces, the seed rule's force range and the static optimization's
+linearization, fused and in blocks of cells that stay in cache.
+
+Each pass is, per block: a compiled (numba) stage that reads the forces and writes the
+arguments of the curves, the curves evaluated in place (:mod:`exotendon._curve_blocks`, the same
+bits as :mod:`exotendon.curves`), and a compiled stage that finishes the arithmetic and writes the
+results directly into the output arrays (no full-size temporaries, no ``MuscleState``). The
+arithmetic is that of the NumPy reference each pass replaces, in the same order:
+
+* :meth:`FiberPass.state` — :func:`exotendon.muscle.inverse_dynamics` (fiber length, periodic
+  fiber velocity, activation, powers, the luo2022 metabolic power of eqs. 12–14) at forces
+  (K, M, N), returned as a :class:`FiberState`;
+* :class:`SeedRange` — the seed rule's a = 1 force update and activation bounds
+  (``_sweep_kernel.seed_kernel``), re-evaluated only where the forces moved, and
+  :meth:`FiberPass.passive` its a = 0 force;
+* :class:`SampleLinearization` — :meth:`exotendon.muscle.CompliantLinearization.coefficients`.
+
+So the sweep's answers are unchanged bit for bit (tests/unit/test_fiber_jit.py compares each
+pass with its reference on the stored calibration, with ``array_equal``).
+
+Examples
+--------
+>>> import numpy as np
+>>> from exotendon.curves import get_curve_set
+>>> from exotendon.muscle import inverse_dynamics
+>>> from exotendon.parameters import luo2022_subject
+>>> m = luo2022_subject().arrays()
+>>> t = np.arange(50) / 50
+>>> lmt = (m.tendon_slack_length * 1.02 + m.optimal_fiber_length)[:, None] + 0.01 * np.sin(2 * np.pi * t)
+>>> vmt = 0.01 * 2 * np.pi * np.cos(2 * np.pi * t) / 1.1 + np.zeros((4, 1))
+>>> force = np.full((3, 4, 50), 400.0) * np.array([1.0, 1.5, 2.0])[:, None, None]
+>>> state = FiberPass(lmt, vmt, m, get_curve_set("luo2022"), tendon="compliant", pennation="none",
+...                   stride_time=1.1).state(force)
+>>> ref = inverse_dynamics(lmt, force, m, stride_time=1.1, mtu_velocity=vmt)
+>>> bool(np.array_equal(state.activation, ref.activation)), state.metabolic_power.shape
+(True, (3, 4, 50))
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from ._curve_blocks import curve_blocks
+from .curves import TENDON_STRAIN_AT_ONE_NORM_FORCE
+from .muscle import ACTIVE_MULTIPLIER_FLOOR, MIN_FIBER_PROJECTION
+from .numerics import periodic_derivative
+
+__all__ = ["FiberState", "FiberPass", "SeedRange", "SampleLinearization", "BLOCK_CELLS"]
+
+#: Cells (stiffness × muscle × sample) per block: 2¹⁴ cells = 128 kB per buffer, so a block's
+#: dozen buffers stay in the 2nd-level cache (the values do not depend on it).
+BLOCK_CELLS = 2 ** 14
+_J = dict(cache=True, error_model="numpy")
+
+
+def _fd4() -> np.ndarray:
+    """The weights of :func:`exotendon.numerics.periodic_derivative` (``fd4``) on the samples
+    n − 2, n − 1, n + 1, n + 2 (times the step), read off the function itself (exact)."""
+    d = periodic_derivative(np.eye(5), 5.0)  # step 1: row j is the derivative of e_j
+    return np.array([d[0, 2], d[1, 2], d[3, 2], d[4, 2]])
+
+
+@dataclass(frozen=True)
+class FiberState:
+    """The sweep's fiber state at its forces, arrays (K, M, N) in SI units (the fields of
+    :class:`exotendon.muscle.MuscleState` the sweep reports, computed as that class's)."""
+
+    activation: np.ndarray
+    tendon_length: np.ndarray  # m
+    fiber_length: np.ndarray  # m
+    fiber_velocity: np.ndarray  # m/s, lengthening +
+    fiber_power: np.ndarray  # W
+    mtu_power: np.ndarray  # W
+    metabolic_power: np.ndarray  # W
+
+
+# ---------------------------------------------------------------------------------------------
+# compiled stages over stiffness rows (K, M, N): rows[j0:j1] of ``force``, cells in block order
+# ---------------------------------------------------------------------------------------------
+@njit(inline="always", **_J)
+def _slack(x):
+    """np.maximum(x, 0.0): a tendon cannot push (F ≤ 0 is the slack length; NaN stays NaN, −0 → +0)."""
+    return x if x > 0.0 or x != x else 0.0
+
+
+@njit(**_J)
+def _normalized_force(force, rows, j0, j1, fmax, out):
+    """max(F / F_max, 0) of rows ``rows[j0:j1]`` of ``force`` (K, M, N), flat in ``out``."""
+    _, m, n = force.shape
+    c = 0
+    for j in range(j0, j1):
+        r = rows[j]
+        for i in range(m):
+            for s in range(n):
+                out[c] = _slack(force[r, i, s] / fmax[i])
+                c += 1
+
+
+@njit(inline="always", **_J)
+def _hypot(x, h):
+    """sqrt(x² + h²) as np.hypot (the same bits): |x| exactly where h = 0 (no pennation)."""
+    return abs(x) if h == 0.0 else math.hypot(x, h)
+
+
+@njit(**_J)
+def _geometry(strain_c, nrows, compliant, lmt, ls, l0, height, strain_scale, lt_b, lm_b, cos_b, lnorm_b):
+    """Fiber geometry of ``nrows`` rows from the curve strains ``strain_c`` (compliant tendon;
+    rigid: L_T = L_s): L_T, L_M (projection clamped at MIN_FIBER_PROJECTION l0), cos α, l̃."""
+    m, n = lmt.shape
+    c = 0
+    for _ in range(nrows):
+        for i in range(m):
+            x_min = MIN_FIBER_PROJECTION * l0[i]
+            for s in range(n):
+                if compliant:
+                    lt = ls[i] * (1.0 + strain_c[c] / strain_scale[i])
+                else:
+                    lt = ls[i]
+                x = lmt[i, s] - lt
+                if x < x_min:
+                    x = x_min
+                lm = _hypot(x, height[i])
+                lt_b[c] = lt
+                lm_b[c] = lm
+                cos_b[c] = x / lm
+                lnorm_b[c] = lm / l0[i]
+                c += 1
+
+
+@njit(**_J)
+def _velocity(lm_b, cos_b, nrows, compliant, vmt, vmax, fd4, step, vm_b, vnorm_b):
+    """Fiber velocity of ``nrows`` rows (periodic fd4 derivative of L_M over the stride; rigid
+    tendon: cos α V_MT) and ṽ = −V_M / V_max."""
+    m, n = vmt.shape
+    a0, a1, a2, a3 = fd4[0], fd4[1], fd4[2], fd4[3]
+    for r in range(nrows):
+        for i in range(m):
+            c0 = (r * m + i) * n
+            for s in range(n):
+                if compliant:
+                    vm = _fd4_at(lm_b, c0, s, n, a0, a1, a2, a3) / step
+                else:
+                    vm = cos_b[c0 + s] * vmt[i, s]
+                vm_b[c0 + s] = vm
+                vnorm_b[c0 + s] = -vm / vmax[i]
+
+
+@njit(inline="always", **_J)
+def _fd4_at(y, c0, s, n, a0, a1, a2, a3):
+    """Σ of numerics.periodic_derivative's fd4 terms (weights a0…a3) at sample s of the periodic
+    row y[c0:c0 + n], before the division by the step, in its order: y[s−2], y[s−1], y[s+1], y[s+2]."""
+    if 2 <= s < n - 2:
+        return a0 * y[c0 + s - 2] + a1 * y[c0 + s - 1] + a2 * y[c0 + s + 1] + a3 * y[c0 + s + 2]
+    return (a0 * y[c0 + (s - 2) % n] + a1 * y[c0 + (s - 1) % n]
+            + a2 * y[c0 + (s + 1) % n] + a3 * y[c0 + (s + 2) % n])
+
+
+@njit(inline="always", **_J)
+def _floored(fl, fv):
+    d = fl * fv
+    return ACTIVE_MULTIPLIER_FLOOR if abs(d) < ACTIVE_MULTIPLIER_FLOOR else d
+
+
+@njit(**_J)
+def _state_finish(force, rows, j0, j1, fmax, vmax, vmt, fl_b, fpe_b, fv_b, fme_b, lt_b, lm_b, cos_b, vm_b,
+                  activation, tendon_length, fiber_length, fiber_velocity, fiber_power, mtu_power, metabolic):
+    """The inverse dynamics' activation b = (F/cos α − F_max f_PE)/(F_max f_L f_V), the powers and
+    P_ME = max(b, 0) F_max V_max f_ME, written into rows ``rows[j0:j1]`` of the (K, M, N) outputs."""
+    _, m, n = force.shape
+    c = 0
+    for j in range(j0, j1):
+        r = rows[j]
+        for i in range(m):
+            for s in range(n):
+                ft = force[r, i, s]
+                cos_a = cos_b[c]
+                a = (ft / cos_a - fmax[i] * fpe_b[c]) / (fmax[i] * _floored(fl_b[c], fv_b[c]))
+                activation[r, i, s] = a
+                tendon_length[r, i, s] = lt_b[c]
+                fiber_length[r, i, s] = lm_b[c]
+                fiber_velocity[r, i, s] = vm_b[c]
+                fiber_power[r, i, s] = -(ft / cos_a) * vm_b[c]
+                mtu_power[r, i, s] = -ft * vmt[i, s]
+                metabolic[r, i, s] = (0.0 if a < 0.0 else a) * fmax[i] * vmax[i] * fme_b[c]
+                c += 1
+
+
+@njit(**_J)
+def _passive_finish(fmax, fpe_b, cos_b, out):
+    """F(a = 0) = cos α F_max f_PE of one (M, N) row, flat."""
+    m = fmax.size
+    n = out.size // m
+    for i in range(m):
+        for s in range(n):
+            c = i * n + s
+            out[c] = cos_b[c] * fmax[i] * fpe_b[c]
+
+
+# ---------------------------------------------------------------------------------------------
+# compiled stages over sample rows (S, M): the static optimization's linearization
+# ---------------------------------------------------------------------------------------------
+@njit(**_J)
+def _sample_geometry(force, rows, j0, j1, sample, lmt, vmt, ls, l0, height, strain_scale, strain_c, pennate, vmax,
+                     fv_table, lnorm_b, cos_b, v_b):
+    """l̃, cos α of rows ``rows[j0:j1]`` from the curve strains ``strain_c`` (ε = strain / strain
+    scale), and into ``v_b`` ṽ_qs = −cos α V_MT / V_max (pennation) or f_V(ṽ_qs) from ``fv_table``."""
+    m = force.shape[1]
+    c = 0
+    for j in range(j0, j1):
+        s = sample[rows[j]]
+        for i in range(m):
+            x = lmt[s, i] - ls[i] * (1.0 + strain_c[c] / strain_scale[i])
+            x_min = MIN_FIBER_PROJECTION * l0[i]
+            if x < x_min:
+                x = x_min
+            lm = _hypot(x, height[i])
+            cos_a = x / lm
+            cos_b[c] = cos_a
+            lnorm_b[c] = lm / l0[i]
+            v_b[c] = -cos_a * vmt[s, i] / vmax[i] if pennate else fv_table[s, i]
+            c += 1
+
+
+@njit(**_J)
+def _sample_force(force, rows, j0, j1, fmax, out):
+    m = force.shape[1]
+    c = 0
+    for j in range(j0, j1):
+        r = rows[j]
+        for i in range(m):
+            out[c] = _slack(force[r, i] / fmax[i])
+            c += 1
+
+
+@njit(**_J)
+def _sample_finish(j0, j1, fmax, fl_b, fpe_b, fv_b, cos_b, active, passive):
+    """A = max(F_max f_L f_V cos α, 0), P = F_max f_PE cos α into rows j0:j1 of ``active``, ``passive``."""
+    m = fmax.size
+    c = 0
+    for j in range(j0, j1):
+        for i in range(m):
+            a = fmax[i] * fl_b[c] * fv_b[c] * cos_b[c]
+            active[j, i] = 0.0 if a < 0.0 else a
+            passive[j, i] = fmax[i] * fpe_b[c] * cos_b[c]
+            c += 1
+
+
+class FiberPass:
+    """The compiled fiber-state passes of one sweep model (parameters and curves, built once; each
+    pass allocates its own block buffers, so concurrent passes on one instance are safe).
+
+    ``lmt``, ``vmt`` (M, N) [m, m/s] are the MTU length and velocity over the cycle, ``arrays``
+    the muscles' :class:`~exotendon.parameters.MuscleArrays`, ``curves`` the curve set,
+    ``tendon`` / ``pennation`` the model's choices and ``stride_time`` [s] the cycle.
+    """
+
+    def __init__(self, lmt: np.ndarray, vmt: np.ndarray, arrays: Any, curves: Any, *, tendon: str,
+                 pennation: str, stride_time: float) -> None:
+        f = lambda a: np.ascontiguousarray(np.asarray(a, dtype=float))  # noqa: E731
+        self.lmt, self.vmt = f(lmt), f(vmt)
+        m, n = self.lmt.shape
+        self.fmax, self.l0, self.ls = f(arrays.max_isometric_force), f(arrays.optimal_fiber_length), f(
+            arrays.tendon_slack_length)
+        self.vmax = f(arrays.max_fiber_velocity)
+        self.height = f(arrays.fiber_thickness) if pennation == "constant_thickness" else np.zeros(m)
+        self.strain_scale = f(TENDON_STRAIN_AT_ONE_NORM_FORCE / np.asarray(arrays.tendon_strain_at_one_norm_force,
+                                                                         dtype=float))
+        self.compliant = tendon == "compliant"
+        self.curves = curve_blocks(curves)
+        self.fd4 = _fd4()
+        self.step = float(stride_time) / n
+        self.block_rows = max(1, BLOCK_CELLS // (m * n))
+
+    def _buffers(self, nrows: int) -> dict[str, np.ndarray]:
+        """A pass's block buffers for ``nrows`` rows (one set per call: the instance is shared by the
+        model's users)."""
+        size = min(self.block_rows, max(nrows, 1)) * self.lmt.size
+        block = np.empty((12, size))
+        return dict(zip(("a", "b", "lt", "lm", "cos", "lnorm", "vm", "vnorm", "fl", "fpe", "fv", "fme"), block))
+
+    def _fiber(self, force: np.ndarray, rows: np.ndarray, j0: int, j1: int,
+               buffers: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Stage 1 and the curves of rows ``rows[j0:j1]``: ``buffers`` trimmed to the block."""
+        cells = (j1 - j0) * self.lmt.size
+        b = {k: v[:cells] for k, v in buffers.items()}
+        if self.compliant:
+            _normalized_force(force, rows, j0, j1, self.fmax, b["a"])
+            self.curves.tendon_force_length_inverse(b["a"], b["b"])
+        _geometry(b["b"], j1 - j0, self.compliant, self.lmt, self.ls, self.l0, self.height, self.strain_scale,
+                  b["lt"], b["lm"], b["cos"], b["lnorm"])
+        self.curves.active_force_length(b["lnorm"], b["fl"])
+        self.curves.passive_force_length(b["lnorm"], b["fpe"])
+        self._velocity(b, j1 - j0)
+        return b
+
+    def _velocity(self, b: dict[str, np.ndarray], nrows: int) -> None:
+        _velocity(b["lm"], b["cos"], nrows, self.compliant, self.vmt, self.vmax, self.fd4, self.step, b["vm"],
+                  b["vnorm"])
+        self.curves.force_velocity(b["vnorm"], b["fv"])
+
+    def _blocks(self, rows: np.ndarray):
+        for j0 in range(0, rows.size, self.block_rows):
+            yield j0, min(j0 + self.block_rows, rows.size)
+
+    def state(self, force: np.ndarray, memo: SeedRange | None = None) -> FiberState:
+        """The inverse dynamics (compliant or rigid tendon) at MTU forces ``force`` (K, M, N) [N].
+        With ``memo`` (the seed iteration's :class:`SeedRange` of this shape) the fiber lengths and
+        length curves of the cells whose force it last evaluated are its own (the same bits)."""
+        force = np.ascontiguousarray(force, dtype=float)
+        # one allocation for the seven results: above 4 MiB NumPy asks for huge pages, and seven
+        # separate 3 MB arrays (K = 1001) cost 3x the pass in page faults
+        out = FiberState(*np.empty((7,) + force.shape))
+        rows = np.arange(force.shape[0])
+        if memo is not None:
+            memo.refresh(force, rows)
+        cells = self.lmt.size
+        buffers = self._buffers(rows.size)
+        for j0, j1 in self._blocks(rows):
+            if memo is None:
+                b = self._fiber(force, rows, j0, j1, buffers)
+            else:
+                b = {k: v[:(j1 - j0) * cells] for k, v in buffers.items()}
+                b.update({k: getattr(memo, k)[j0 * cells:j1 * cells] for k in ("lt", "lm", "cos", "fl", "fpe")})
+                self._velocity(b, j1 - j0)
+            self.curves.metabolic_rate(b["vnorm"], b["fme"])
+            _state_finish(force, rows, j0, j1, self.fmax, self.vmax, self.vmt, b["fl"], b["fpe"], b["fv"], b["fme"],
+                          b["lt"], b["lm"], b["cos"], b["vm"], out.activation, out.tendon_length, out.fiber_length,
+                          out.fiber_velocity, out.fiber_power, out.mtu_power, out.metabolic_power)
+        return out
+
+    def seed_range(self, shape: tuple[int, int, int]) -> SeedRange:
+        """The seed rule's force-range pass over forces of ``shape`` (K, M, N) (:class:`SeedRange`)."""
+        return SeedRange(self, shape)
+
+    def passive(self, force: np.ndarray) -> np.ndarray:
+        """F at a = 0, cos α F_max f_PE [N], at the fiber state of forces ``force`` (M, N) (pointwise)."""
+        b = self._fiber(np.ascontiguousarray(force[None], dtype=float), np.zeros(1, dtype=np.int64), 0, 1,
+                        self._buffers(1))
+        out = np.empty(force.size)
+        _passive_finish(self.fmax, b["fpe"], b["cos"], out)
+        return out.reshape(force.shape)
+
+
+# ---------------------------------------------------------------------------------------------
+# the seed rule's force range, re-evaluated only where the forces moved
+# ---------------------------------------------------------------------------------------------
+@njit(**_J)
+def _moved_cells(force, rows, fmax, evaluated, stamp, iteration, cells, mus, aux, normalized):
+    """Cells of ``rows`` whose force differs from the one last evaluated (``evaluated``; NaN never
+    equals): flat index, muscle and sample into ``cells``, ``mus``, ``aux``, F / F_max into
+    ``normalized``; ``stamp`` = iteration there. Returns their number."""
+    _, m, n = force.shape
+    count = 0
+    for r in rows:
+        for i in range(m):
+            for s in range(n):
+                f = force[r, i, s]
+                if not f == evaluated[r, i, s]:
+                    evaluated[r, i, s] = f
+                    stamp[r, i, s] = iteration
+                    cells[count] = (r * m + i) * n + s
+                    mus[count] = i
+                    aux[count] = s
+                    normalized[count] = _slack(f / fmax[i])
+                    count += 1
+    return count
+
+
+@njit(**_J)
+def _moved_geometry(cells, mus, aux, c0, c1, strain_c, compliant, lmt, ls, l0, height, strain_scale, lt_all,
+                    lm_all, cos_all, lnorm_b):
+    """L_M, cos α (into the flat per-cell ``lm_all``, ``cos_all``) and l̃ (block buffer) of the moved
+    cells c0:c1."""
+    for c in range(c0, c1):
+        cell, i, s = cells[c], mus[c], aux[c]
+        lt = ls[i] * (1.0 + strain_c[c - c0] / strain_scale[i]) if compliant else ls[i]
+        x = lmt[i, s] - lt
+        x_min = MIN_FIBER_PROJECTION * l0[i]
+        if x < x_min:
+            x = x_min
+        lm = _hypot(x, height[i])
+        lt_all[cell] = lt
+        lm_all[cell] = lm
+        cos_all[cell] = x / lm
+        lnorm_b[c - c0] = lm / l0[i]
+
+
+@njit(**_J)
+def _store(cells, c0, c1, fl_b, fpe_b, fl_all, fpe_all):
+    for c in range(c0, c1):
+        fl_all[cells[c]] = fl_b[c - c0]
+        fpe_all[cells[c]] = fpe_b[c - c0]
+
+
+@njit(inline="always", **_J)
+def _wrap(t, n):
+    """t modulo n (periodic sample index) for t in [−2, n + 1]."""
+    return t if 0 <= t < n else t % n
+
+
+@njit(**_J)
+def _velocity_cells(rows, stamp, iteration, compliant, lm_all, cos_all, vmt, vmax, fd4, step, cells, mus, aux,
+                    vnorm):
+    """Cells of ``rows`` whose fiber velocity can have changed (a moved cell within the fd4 stencil
+    s − 2 … s + 2; rigid: the cell itself): flat index, muscle and (row × N + sample) into
+    ``cells``, ``mus``, ``aux``, ṽ into ``vnorm``. Returns their number."""
+    _, m, n = stamp.shape
+    a0, a1, a2, a3 = fd4[0], fd4[1], fd4[2], fd4[3]
+    count = 0
+    for r in rows:
+        for i in range(m):
+            c0 = (r * m + i) * n
+            first = -1
+            for s in range(n):
+                if stamp[r, i, s] == iteration:
+                    first = s
+                    break
+            if first < 0:  # nothing moved in this muscle's cycle
+                continue
+            for s in range(n):
+                moved = stamp[r, i, s] == iteration
+                if compliant and not moved:
+                    moved = (stamp[r, i, _wrap(s - 2, n)] == iteration or stamp[r, i, _wrap(s - 1, n)] == iteration
+                             or stamp[r, i, _wrap(s + 1, n)] == iteration
+                             or stamp[r, i, _wrap(s + 2, n)] == iteration)
+                if not moved:
+                    continue
+                if compliant:
+                    vm = _fd4_at(lm_all, c0, s, n, a0, a1, a2, a3) / step
+                else:
+                    vm = cos_all[c0 + s] * vmt[i, s]
+                cells[count] = c0 + s
+                mus[count] = i
+                aux[count] = r * n + s
+                vnorm[count] = -vm / vmax[i]
+                count += 1
+    return count
+
+
+@njit(**_J)
+def _range_cells(cells, mus, aux, c0, c1, fv_b, force, fl_all, fpe_all, cos_all, fmax, plain, high,
+                 violation_all, dirty):
+    """At the velocity cells c0:c1 (flat arrays): F(a = 1) = cos α F_max (f_PE + f_L f_V) into
+    ``high`` (plain, or only lowered; ``dirty`` (K·N) marks a sample whose bound changed) and the
+    activation's violation max(−a, a − 1) of [0, 1] into ``violation_all`` (NaN propagates)."""
+    for c in range(c0, c1):
+        cell, i = cells[c], mus[c]
+        scale = cos_all[cell] * fmax[i]
+        passive = scale * fpe_all[cell]
+        active = scale * _floored(fl_all[cell], fv_b[c - c0])
+        hi = passive + active
+        a = (force[cell] - passive) / active
+        old = high[cell]
+        if plain or hi < old or hi != hi:
+            if not hi == old:
+                dirty[aux[c]] = True
+            high[cell] = hi
+        violation_all[cell] = max(-a, a - 1.0) if a == a else a
+
+
+@njit(**_J)
+def _row_violation(rows, violation_all, out):
+    """Each row's largest cell violation (NaN propagates, as np.max)."""
+    _, m, n = violation_all.shape
+    for j in range(rows.size):
+        worst = -np.inf
+        for i in range(m):
+            for s in range(n):
+                v = violation_all[rows[j], i, s]
+                if v > worst or v != v:
+                    worst = v
+        out[j] = worst
+
+
+class SeedRange:
+    """The seed iteration's force-range pass (``_sweep_kernel.seed_kernel``) over forces (K, M, N),
+    with the per-cell fiber state it last computed. :meth:`update` re-evaluates the curves only at
+    cells whose force moved since (bit for bit: every other cell's state is the same function of
+    the same force) and the fiber velocity only within the fd4 stencil of those, so the later
+    iterations, where about 1 % of the forces still move, cost a small share of the first."""
+
+    def __init__(self, fibers: FiberPass, shape: tuple[int, int, int]) -> None:
+        self.fibers = fibers
+        size = int(np.prod(shape))
+        # two allocations (huge pages, as FiberPass.state): the per-cell state and the cell lists
+        real, index = np.empty((8, size)), np.empty((4, size), dtype=np.int32)  # K·M·N < 2³¹
+        self.evaluated = real[0].reshape(shape)  # the force of each cell's stored state
+        self.evaluated.fill(np.nan)
+        self.lt, self.lm, self.cos, self.fl, self.fpe, self.values = real[1:7]
+        self.violation = real[7].reshape(shape)
+        self.stamp = index[0].reshape(shape)
+        self.stamp.fill(0)
+        self.cells, self.mus, self.aux = index[1:]
+        self.iteration = 0
+        size = min(BLOCK_CELLS, self.cells.size)
+        self._buffers = {k: np.empty(size) for k in ("b", "lnorm", "fl", "fpe", "fv")}
+
+    def update(self, force: np.ndarray, rows: np.ndarray, high: np.ndarray, plain: bool,
+               dirty: np.ndarray) -> np.ndarray:
+        """At the fiber state of the forces of ``rows`` of ``force`` (K, M, N) [N] (C-contiguous):
+        write the a = 1 force into those rows of ``high`` (``plain``: as computed; else only
+        lowered; ``dirty`` (K, N) set where it changed) and return each row's largest violation of
+        0 ≤ a ≤ 1 by the activation of its forces, shape (len(rows),)."""
+        f, b = self.fibers, self._buffers
+        idx = (self.cells, self.mus, self.aux)
+        self.refresh(force, rows)
+        count = _velocity_cells(rows, self.stamp, self.iteration, f.compliant, self.lm, self.cos, f.vmt, f.vmax,
+                                f.fd4, f.step, *idx, self.values)
+        flat_force, flat_high, flat_dirty = force.reshape(-1), high.reshape(-1), dirty.reshape(-1)
+        for c0 in range(0, count, BLOCK_CELLS):
+            c1 = min(c0 + BLOCK_CELLS, count)
+            fv = f.curves.force_velocity(self.values[c0:c1], b["fv"][:c1 - c0])
+            _range_cells(*idx, c0, c1, fv, flat_force, self.fl, self.fpe, self.cos, f.fmax, plain, flat_high,
+                         self.violation.reshape(-1), flat_dirty)
+        out = np.empty(rows.size)
+        _row_violation(rows, self.violation, out)
+        return out
+
+    def refresh(self, force: np.ndarray, rows: np.ndarray) -> None:
+        """The stored fiber lengths and length curves of ``rows`` at ``force``: recomputed where
+        the force moved since they were (those cells are stamped with the new iteration)."""
+        f, b = self.fibers, self._buffers
+        self.iteration += 1
+        idx = (self.cells, self.mus, self.aux)
+        count = _moved_cells(force, rows, f.fmax, self.evaluated, self.stamp, self.iteration, *idx, self.values)
+        for c0 in range(0, count, BLOCK_CELLS):
+            c1 = min(c0 + BLOCK_CELLS, count)
+            k = {key: v[:c1 - c0] for key, v in b.items()}
+            if f.compliant:
+                f.curves.tendon_force_length_inverse(self.values[c0:c1], k["b"])
+            _moved_geometry(*idx, c0, c1, k["b"], f.compliant, f.lmt, f.ls, f.l0, f.height, f.strain_scale,
+                            self.lt, self.lm, self.cos, k["lnorm"])
+            f.curves.active_force_length(k["lnorm"], k["fl"])
+            f.curves.passive_force_length(k["lnorm"], k["fpe"])
+            _store(self.cells, c0, c1, k["fl"], k["fpe"], self.fl, self.fpe)
+
+
+class SampleLinearization:
+    """:meth:`exotendon.muscle.CompliantLinearization.coefficients`, compiled and in blocks, into
+    preallocated arrays (``lin`` is the linearization; rows are (stiffness × sample), muscles last)."""
+
+    def __init__(self, lin: Any, n_rows: int) -> None:
+        self.lin = lin
+        self.curves = curve_blocks(lin.curves)
+        m = lin.fmax.size
+        self.pennate = lin.force_velocity is None
+        self.fv_table = np.zeros((1, m)) if self.pennate else np.ascontiguousarray(lin.force_velocity)
+        self.block_rows = max(1, BLOCK_CELLS // m)
+        size = self.block_rows * m
+        self._buffers = {k: np.empty(size) for k in ("a", "b", "lnorm", "cos", "vnorm", "fl", "fpe", "fv")}
+        self.active = np.empty((n_rows, m))
+        self.passive = np.empty((n_rows, m))
+
+    def coefficients(self, force: np.ndarray, rows: np.ndarray, sample: np.ndarray,
+                     out: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(A, P) [N] of rows ``rows`` of ``force`` (S, M) at cycle samples ``sample[rows]``, shape
+        (len(rows), M): into ``out``, or views of the instance's arrays (overwritten by the next call)."""
+        q, m = self.lin, self.lin.fmax.size
+        active, passive = (self.active[:rows.size], self.passive[:rows.size]) if out is None else out
+        for j0 in range(0, rows.size, self.block_rows):
+            j1 = min(j0 + self.block_rows, rows.size)
+            cells = (j1 - j0) * m
+            b = {k: v[:cells] for k, v in self._buffers.items()}
+            _sample_force(force, rows, j0, j1, q.fmax, b["a"])
+            self.curves.tendon_force_length_inverse(b["a"], b["b"])
+            _sample_geometry(force, rows, j0, j1, sample, q.lmt, q.mtu_velocity, q.ls, q.l0, q.height,
+                             q.strain_scale, b["b"], self.pennate, q.vmax, self.fv_table, b["lnorm"], b["cos"],
+                             b["vnorm"])
+            self.curves.active_force_length(b["lnorm"], b["fl"])
+            self.curves.passive_force_length(b["lnorm"], b["fpe"])
+            if self.pennate:
+                self.curves.force_velocity(b["vnorm"], b["fv"])
+            _sample_finish(j0, j1, q.fmax, b["fl"], b["fpe"], b["fv"] if self.pennate else b["vnorm"], b["cos"],
+                           active, passive)
+        return active, passive
