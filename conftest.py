@@ -224,7 +224,6 @@ def default_sweep_static_optimization(session_cache, default_calibration):
 #: issue 9, with the session cache of the root conftest). Unlisted units weigh 0 and keep
 #: xdist's order, after these.
 HEAVY_MODULES: dict[str, float] = {
-    "tests/integration/test_population_cluster.py": 28.0,  # 2-worker dask cluster, population, sensitivity
     "tests/validation/test_opensim_static_optimization.py[subject]": 19.0,  # calibration + OpenSim SO
     "tests/unit/test_calibration.py": 18.0,
     "tests/validation/test_calibration_emg_validation.py": 17.0,  # five seeds
@@ -244,6 +243,10 @@ HEAVY_MODULES: dict[str, float] = {
     "src/exotendon/calibration/api.py": 4.5,  # doctests: calibrate, calibrate_seeds, compare_variants
     "tests/integration/test_opensim_cli.py": 4.5,
     "tests/validation/test_opensim_metabolics.py": 4.4,
+    # 2-worker dask cluster, population, sensitivity: ~22 CPU s, but weighted to run mid-run, once
+    # the first worker has compiled the sweep kernels: run first in a fresh checkout, its two
+    # dask workers compiled them again each (51 instead of 22 CPU s)
+    "tests/integration/test_population_cluster.py": 3.8,
     "tests/unit/test_path_geometry.py": 3.7,
     "tests/unit/test_muscle_set.py": 3.5,
     "src/exotendon/design.py": 3.0,  # doctests: design_map, sensitivity
