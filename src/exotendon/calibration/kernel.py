@@ -29,7 +29,7 @@ import numpy as np
 from .. import geometry as geometry_module
 from ..muscle import MIN_FIBER_PROJECTION
 
-__all__ = ["FixedInputs", "forward_fixed", "delayed_activation", "pattern_search", "PATTERN_SWEEPS", "PATTERN_STEP",
+__all__ = ["FixedInputs", "forward_fixed", "delayed_activation", "differential_evolution", "pattern_search", "PATTERN_SWEEPS", "PATTERN_STEP",
            "PATTERN_MIN_STEP", "PATTERN_OFFSETS"]
 
 
@@ -81,66 +81,161 @@ def delayed_activation(fixed: FixedInputs, n: int, delay: np.ndarray, shape: np.
     """``shape_factor_map(clip(spectral_delay(e, d), 0, 1), A)`` from the stored spectrum, (P, M, N).
 
     The same numbers as :func:`exotendon.emg.spectral_delay` followed by
-    :func:`exotendon.emg.shape_factor_map` (bounds of ``A`` checked by the caller's box).
+    :func:`exotendon.emg.shape_factor_map` (to rounding; bounds of ``A`` checked by the caller's
+    box).  The phase factors exp(−i ω_k d) = z^k, z = exp(−i ω_1 d), are the cumulative product
+    of z (one complex exponential per member and muscle instead of one per harmonic; relative
+    rounding ≈ k · 1e-16).
     """
-    phase = np.exp(-1j * (np.asarray(delay, float)[..., None] * fixed.angular))
-    e = np.fft.irfft(fixed.spectrum * phase, n=n, axis=-1)
+    d = np.asarray(delay, float)
+    phase = np.empty(d.shape + fixed.angular.shape, dtype=complex)
+    phase[..., 0] = 1.0
+    if phase.shape[-1] > 1:
+        phase[..., 1:] = np.exp(-1j * fixed.angular[1] * d)[..., None]
+        np.cumprod(phase, axis=-1, out=phase)
+    phase *= fixed.spectrum
+    e = np.fft.irfft(phase, n=n, axis=-1)
     np.clip(e, 0.0, 1.0, out=e)
-    a_ = np.asarray(shape, dtype=float)[..., None]
+    a_ = np.asarray(shape, dtype=float)
     small = np.abs(a_) < 1e-8
     safe = np.where(small, -1.0, a_)
-    return np.where(small, e, np.expm1(safe * e) / np.expm1(safe))
+    out = np.multiply(e, safe[..., None])
+    np.expm1(out, out=out)
+    out *= (1.0 / np.expm1(safe))[..., None]
+    if small.any():  # A = 0: the identity map (the limit of the formula)
+        out[small] = e[small]
+    return out
 
 
 def forward_fixed(problem: Any, u: dict[str, np.ndarray], activation: np.ndarray) -> dict[str, np.ndarray]:
-    """:func:`~exotendon.calibration.problem.step_h_forward` on the fixed inputs (pennation "none").
+    """The MTU forces of :func:`~exotendon.calibration.problem.step_h_forces` on the fixed inputs
+    (pennation "none"), with the arrays they act through.
 
-    ``u`` is ``unpack(problem, x)``, ``activation`` the (P, M, N) step-H activation.
+    ``u`` is ``unpack(problem, x)``, ``activation`` the (P, M, N) step-H activation.  Returns
+    ``force`` (P, M, N) [N], ``fiber_stretch`` (P, M) [l0] and the unknown-independent
+    ``hip_arm``, ``knee_arm``, ``mtu_length``, ``mtu_velocity`` (M, N).  The temporaries are
+    reused in place (the population pass is a few dozen elementwise operations).
     """
     f = problem.fixed
     curves = problem.curves
-    p = activation.shape[0]
     l0 = f.l0 * u["l0_factor"][..., None]  # (P, M, 1)
     ls = f.ls * u["slack_factor"][..., None]
     slack = f.mtu_length - ls  # fiber projection (pennation "none": the fiber length)
-    lm = np.maximum(slack, MIN_FIBER_PROJECTION * l0)
-    l_norm = lm / l0
-    v_norm = -f.mtu_velocity / (f.vmax * l0)
-    active = f.fmax * curves.active_force_length(l_norm) * curves.force_velocity(v_norm)
-    passive = f.fmax * curves.passive_force_length(l_norm)
-    stretch = (slack / (l0 * f.cos_alpha0)).max(axis=-1)  # (P, M) [l0]
-    rel = (u["scale"] / problem.base_scale)[..., None]
-    force = rel * (active * activation + passive)
-    shape = (p,) + f.mtu_length.shape
-    moment = f.hip_arm * force
-    model = (moment.sum(axis=-2) + problem.passive) / problem.settings.model_mass
-    return {"model": model, "force": force, "muscle_moment": moment, "knee_moment": f.knee_arm * force,
-            "mtu_length": np.broadcast_to(f.mtu_length, shape), "mtu_velocity": np.broadcast_to(f.mtu_velocity, shape),
-            "fiber_stretch": stretch}
+    stretch = slack.max(axis=-1) / (l0 * f.cos_alpha0)[..., 0]  # (P, M) [l0] (monotone scaling)
+    l_norm = np.maximum(slack, MIN_FIBER_PROJECTION * l0, out=slack)
+    l_norm /= l0
+    v_norm = f.mtu_velocity / (f.vmax * l0)
+    np.negative(v_norm, out=v_norm)
+    force = curves.active_force_length(l_norm)
+    force *= curves.force_velocity(v_norm)
+    force *= activation
+    force += curves.passive_force_length(l_norm)
+    force *= (u["scale"] / problem.base_scale * f.fmax[:, 0])[..., None]
+    return {"force": force, "fiber_stretch": stretch, "hip_arm": f.hip_arm, "knee_arm": f.knee_arm,
+            "mtu_length": f.mtu_length, "mtu_velocity": f.mtu_velocity}
+
+
+def differential_evolution(objective, bounds: np.ndarray, *, seed: int, popsize: int, maxiter: int, tol: float,
+                           mutation: tuple[float, float], recombination: float,
+                           callback=None) -> tuple[np.ndarray, float, int]:
+    """Differential evolution ``best1bin`` within ``bounds`` (S, 2), every generation in one call.
+
+    The scheme of :func:`scipy.optimize.differential_evolution` with ``vectorized=True``,
+    ``updating="deferred"``, ``init="latinhypercube"`` and a dithered mutation (Storn & Price
+    1997): ``popsize × S`` members in the unit cube; each generation draws one mutation factor
+    F in ``mutation``, and every member i the trial ``best + F (x_r0 − x_r1)`` (r0 ≠ r1 ≠ i)
+    crossed binomially with x_i at rate ``recombination`` (one coordinate always from the
+    mutant); coordinates outside the cube are redrawn uniformly; a trial replaces its member
+    if it is better.  Stops after ``maxiter`` generations or when the SD of the population's
+    values falls below ``tol`` × |their mean|.  The member selection and crossover are drawn
+    for the whole population at once (scipy draws them member by member, in Python: about 30 %
+    of the calibration's DE time); the random stream is therefore not scipy's.  Deterministic
+    for a ``seed``.  ``callback(generation)`` is called after each generation and only observes.
+
+    Returns
+    -------
+    (best point (S,), its value, generations run)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> f = lambda z: ((z - 0.25) ** 2).sum(axis=0)              # (S, P) -> (P,)
+    >>> x, value, _ = differential_evolution(f, np.array([[-1.0, 1.0]] * 3), seed=0, popsize=10,
+    ...                                      maxiter=200, tol=1e-10, mutation=(0.5, 1.0), recombination=0.9)
+    >>> np.round(x, 3).tolist(), value < 1e-6
+    ([0.25, 0.25, 0.25], True)
+    """
+    rng = np.random.default_rng(seed)
+    lo, hi = bounds[:, 0], bounds[:, 1]
+    s = lo.size
+    n = max(int(popsize) * s, 5)
+    # Latin hypercube: one point per stratum of each coordinate, strata paired at random
+    unit = (np.arange(n)[:, None] + rng.random((n, s))) / n
+    unit = np.take_along_axis(unit, np.argsort(rng.random((n, s)), axis=0), axis=0)
+
+    def evaluate(u: np.ndarray) -> np.ndarray:
+        f = np.asarray(objective((lo + u * (hi - lo)).T), dtype=float)
+        return np.where(np.isfinite(f), f, np.inf)
+
+    energy = evaluate(unit)
+    members = np.arange(n)
+    generation = 0
+    for generation in range(1, int(maxiter) + 1):
+        best = int(np.argmin(energy))
+        factor = rng.uniform(mutation[0], mutation[1])
+        r0 = rng.integers(0, n - 1, n)
+        r0 += r0 >= members  # r0 ≠ i
+        r1 = rng.integers(0, n - 2, n)
+        first, second = np.minimum(members, r0), np.maximum(members, r0)
+        r1 += r1 >= first
+        r1 += r1 >= second  # r1 ∉ {i, r0}
+        mutant = unit[best] + factor * (unit[r0] - unit[r1])
+        cross = rng.random((n, s)) < recombination
+        cross[members, rng.integers(0, s, n)] = True
+        trial = np.where(cross, mutant, unit)
+        outside = (trial < 0.0) | (trial > 1.0)
+        trial[outside] = rng.random(int(np.count_nonzero(outside)))
+        f = evaluate(trial)
+        better = f < energy
+        unit[better], energy[better] = trial[better], f[better]
+        if callback is not None:
+            callback(generation)
+        finite = energy[np.isfinite(energy)]
+        if finite.size == n and np.std(finite) <= tol * abs(np.mean(finite)):
+            break
+    best = int(np.argmin(energy))
+    return lo + unit[best] * (hi - lo), float(energy[best]), generation
 
 
 #: Pattern-search polish of step H (:func:`pattern_search`): at most this many sweeps; the
-#: first step is PATTERN_STEP × the bound width of each unknown, halved whenever no coordinate
-#: move improves, down to PATTERN_MIN_STEP × the width. Our choices (default cycle, 5 seeds:
-#: DE 150 generations + 200 sweeps reach a lower objective than DE 400 alone, docs/calibration.md).
-PATTERN_SWEEPS = 200
+#: first step is PATTERN_STEP × the bound width of each unknown, halved whenever no move
+#: improves, down to PATTERN_MIN_STEP × the width. Our choices (default cycle, 5 seeds,
+#: docs/calibration.md "Performance").
+PATTERN_SWEEPS = 150
 PATTERN_STEP = 0.02
 PATTERN_MIN_STEP = 1e-5
 #: Trial moves per unknown and sweep, in units of the current step (default cycle, 5 seeds: these
 #: 4 give the same objective and a smaller energy spread, 1.2 %, at 0.8× the time of 8 moves).
 PATTERN_OFFSETS = (-1.0, -0.5, 0.5, 1.0)
+#: Pattern moves (Hooke & Jeeves 1961): each sweep also tries z + α (z − z_k) for these α, z_k
+#: the point PATTERN_MEMORY accepted moves back, so that the search follows a valley that is
+#: not along a coordinate (default cycle, 5 seeds: the same objective in about half the sweeps;
+#: a memory of 1 move, the textbook pattern move, hardly helps there).
+PATTERN_EXTRAPOLATIONS = (1.0, 2.0, 4.0, 8.0)
+PATTERN_MEMORY = 6
 
 
 def pattern_search(objective, z: np.ndarray, bounds: np.ndarray, sweeps: int = PATTERN_SWEEPS) -> tuple[np.ndarray, float, int]:
-    """Vectorized coordinate pattern search from ``z`` within ``bounds`` (S, 2).
+    """Vectorized pattern search from ``z`` within ``bounds`` (S, 2).
 
     Each sweep evaluates, in one call of ``objective`` (S, P) -> (P,), every unknown moved alone
-    by each of :data:`PATTERN_OFFSETS` × its step (clipped to the box).  All improving moves are
-    taken together if that improves, else the single best one; with no improving move the steps
-    are halved.  Derivative-free and monotone (the returned value is never above the start), so
-    it works where a gradient polish stops: the step-H objective has a jump (the paper's passive
-    force-length curve steps at l̃ = 1) and kinks (the clip of the delayed envelope, the knee band,
-    the m/n box).  Deterministic.
+    by each of :data:`PATTERN_OFFSETS` × its step, and the pattern moves z + α (z − z_k) of
+    :data:`PATTERN_EXTRAPOLATIONS` along the direction of the last :data:`PATTERN_MEMORY`
+    accepted moves (all clipped to the box).  Of the improving coordinate moves taken together,
+    the single best coordinate move and the best pattern move, the lowest is taken; with no
+    improving move the steps are halved.  Derivative-free and monotone (the returned value is
+    never above the start), so it works where a gradient polish stops: the step-H objective has
+    a jump (the paper's passive force-length curve steps at l̃ = 1) and kinks (the clip of the
+    delayed envelope, the knee band, the m/n box).  Deterministic.
 
     Returns
     -------
@@ -160,29 +255,45 @@ def pattern_search(objective, z: np.ndarray, bounds: np.ndarray, sweeps: int = P
     value = float(objective(z[:, None])[0])
     step = PATTERN_STEP * width
     offsets = np.asarray(PATTERN_OFFSETS)
+    alphas = np.asarray(PATTERN_EXTRAPOLATIONS)
     s, k = z.size, offsets.size
     rows = np.repeat(np.arange(s), k)
     cols = np.arange(s * k)
+    history = [z]
     used = 0
+    halved = False
     while used < sweeps and np.any(step > PATTERN_MIN_STEP * width):
         used += 1
-        trial = np.repeat(z[:, None], s * k, axis=1)
+        direction = z - history[max(0, len(history) - 1 - PATTERN_MEMORY)]
+        # pattern moves once a sweep has found no better point (the steps were halved): the
+        # coordinate moves alone then no longer make progress, e.g. along a diagonal valley
+        n_pattern = alphas.size if (halved and np.any(direction != 0.0)) else 0
+        trial = np.repeat(z[:, None], s * k + n_pattern, axis=1)
         trial[rows, cols] = np.clip(z[rows] + np.tile(offsets, s) * step[rows], lo[rows], hi[rows])
-        f = np.asarray(objective(trial), dtype=float).reshape(s, k)
-        f = np.where(np.isfinite(f), f, np.inf)
+        if n_pattern:
+            trial[:, s * k:] = np.clip(z[:, None] + direction[:, None] * alphas, lo[:, None], hi[:, None])
+        f_all = np.asarray(objective(trial), dtype=float)
+        f_all = np.where(np.isfinite(f_all), f_all, np.inf)
+        f = f_all[:s * k].reshape(s, k)
         best = f.argmin(axis=1)
         gain = value - f[np.arange(s), best]
         better = gain > 0.0
-        if not better.any():
+        candidates = []
+        if n_pattern:
+            j = int(np.argmin(f_all[s * k:]))
+            candidates.append((float(f_all[s * k + j]), trial[:, s * k + j]))
+        if better.any():
+            together = z.copy()
+            idx = np.flatnonzero(better)
+            together[idx] = trial[idx, idx * k + best[idx]]
+            i = int(np.argmax(gain))
+            candidates += [(float(objective(together[:, None])[0]), together),
+                           (float(f[i, best[i]]), trial[:, i * k + best[i]])]
+        f_new, z_new = min(candidates, key=lambda c: c[0]) if candidates else (np.inf, z)
+        if not f_new < value:
             step = 0.5 * step
+            halved = True
             continue
-        together = z.copy()
-        idx = np.flatnonzero(better)
-        together[idx] = trial[idx, idx * k + best[idx]]
-        f_together = float(objective(together[:, None])[0])
-        i = int(np.argmax(gain))
-        if f_together < value - gain[i]:
-            z, value = together, f_together
-        else:
-            z, value = trial[:, i * k + best[i]].copy(), float(f[i, best[i]])
+        z, value = z_new.copy(), f_new
+        history.append(z)
     return z, value, used

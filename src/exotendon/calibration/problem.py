@@ -23,7 +23,6 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
-from scipy.optimize import differential_evolution, minimize
 
 from .. import geometry as geometry_module
 from .. import muscle as _muscle
@@ -36,7 +35,7 @@ from ..emg import (EMD_DEFAULT, EMD_MAX, EMD_MIN, SHAPE_FACTOR_MAX, SHAPE_FACTOR
 from ..errors import ExotendonError, ParameterError
 from ..anatomical_model import anatomical_model
 from ..geometry import HipGeometry, PathGeometry
-from .kernel import FixedInputs, delayed_activation, forward_fixed, pattern_search
+from .kernel import FixedInputs, delayed_activation, differential_evolution, forward_fixed, pattern_search
 from .no_emg import has_emg, so_test_activations
 from .objective import W_EFFORT, W_EMG, W_KNEE, W_REG, emg_disagreement, knee_share_error, regularization
 from .settings import (
@@ -355,8 +354,14 @@ def step_h_activation(problem: Problem, delay: np.ndarray, gain: np.ndarray,
 _CHAIN = EmgSettings(dynamics="first_order")
 
 
-def step_h_forward(problem: Problem, x: np.ndarray) -> dict[str, np.ndarray]:
-    """Model hip moment and MTU forces of a population ``x`` (S, P) of step-H unknowns."""
+def step_h_forces(problem: Problem, x: np.ndarray) -> dict[str, np.ndarray]:
+    """MTU forces of a population ``x`` (S, P) of step-H unknowns, with what they act through.
+
+    ``force`` (P, M, N) [N], ``activation`` (P, M, N), ``hip_arm`` and ``knee_arm`` [m],
+    ``mtu_length`` [m], ``mtu_velocity`` [m/s] ((M, N) with the precomputed inputs, else
+    (P, M, N)), ``fiber_stretch`` (P, M) [l0] and the ``unknowns``; what the objective reads
+    (:func:`optimal_scales`); :func:`step_h_forward` derives the moments from it.
+    """
     u = unpack(problem, x)
     if problem.fixed is not None and problem.settings.pennation == "none":  # precomputed (kernel.py)
         a = step_h_activation(problem, u["delay"], u["gain"], u["offset"], u["shape"])
@@ -366,7 +371,6 @@ def step_h_forward(problem: Problem, x: np.ndarray) -> dict[str, np.ndarray]:
     arms = geometry_module.moment_arms(problem.hip, problem.knee, geom, beta=u["beta0"])
     # dL_MT/dt = −Σ_j arm_ij θ̇_j (what geometry.mtu_velocity computes; arms reused)
     vmt = -(arms.knee * problem.knee_velocity + arms.hip * problem.hip_velocity)
-    knee_arms, arms = arms.knee, arms.hip
     arrays = problem.arrays_h
     if problem.n_subject_factors:
         arrays = dataclasses.replace(
@@ -382,12 +386,22 @@ def step_h_forward(problem: Problem, x: np.ndarray) -> dict[str, np.ndarray]:
                / np.asarray(l0)[..., None]).max(axis=-1)
     a = step_h_activation(problem, u["delay"], u["gain"], u["offset"], u["shape"])
     rel = (u["scale"] / problem.base_scale)[..., None]  # (P, M, 1)
-    force = rel * coef.force(a)
-    muscle_moment = arms * force  # (P, M, N) N·m
+    return {"force": rel * coef.force(a), "activation": a, "hip_arm": arms.hip, "knee_arm": arms.knee,
+            "mtu_length": lmt, "mtu_velocity": vmt, "fiber_stretch": stretch, "unknowns": u}
+
+
+def step_h_forward(problem: Problem, x: np.ndarray) -> dict[str, np.ndarray]:
+    """Model hip moment and MTU forces of a population ``x`` (S, P) of step-H unknowns.
+
+    :func:`step_h_forces` plus ``model`` (P, N) [N·m/kg], ``muscle_moment`` and ``knee_moment``
+    (P, M, N) [N·m]; every (M, N) array broadcast to (P, M, N).
+    """
+    fwd = step_h_forces(problem, x)
+    force = fwd["force"]
+    muscle_moment = fwd["hip_arm"] * force  # (P, M, N) N·m
     model = (muscle_moment.sum(axis=-2) + problem.passive) / problem.settings.model_mass
-    return {"model": model, "force": force, "activation": a, "muscle_moment": muscle_moment,
-            "mtu_length": lmt, "mtu_velocity": vmt, "fiber_stretch": stretch,
-            "knee_moment": knee_arms * force, "unknowns": u}
+    full = {k: np.broadcast_to(fwd[k], force.shape) for k in ("mtu_length", "mtu_velocity", "hip_arm", "knee_arm")}
+    return {**fwd, **full, "model": model, "muscle_moment": muscle_moment, "knee_moment": fwd["knee_arm"] * force}
 
 
 def step_h_rmse(problem: Problem, x: np.ndarray) -> np.ndarray:
@@ -432,9 +446,11 @@ def optimal_scales(problem: Problem, z: np.ndarray) -> dict[str, np.ndarray]:
     unit = with_scales(problem, z, problem.base_scale[i_m] * np.ones(p), problem.base_scale[i_n] * np.ones(p))
     # the forward model at m = base scale of the first flexor, n = of the first extensor; then
     # divide every muscle's moment by its own base scale to get unit-scale moments
-    fwd = step_h_forward(problem, unit)
-    mm = fwd["muscle_moment"] / problem.base_scale[:, None] / problem.settings.model_mass
+    fwd = step_h_forces(problem, unit)
     flex = problem.flexor
+    # hip moment per unit force scale [N·m/kg per N]: (M, N) with the precomputed inputs
+    per_force = fwd["hip_arm"] / problem.base_scale[:, None] / problem.settings.model_mass
+    mm = fwd["force"] * per_force
     u = mm[:, flex].sum(axis=1)  # (P, N)
     w = mm[:, ~flex].sum(axis=1)
     r = problem.target - problem.passive / problem.settings.model_mass  # (N,)
@@ -483,15 +499,20 @@ def extra_terms(problem: Problem, fwd: dict, m: np.ndarray, n: np.ndarray) -> di
     p = m.size
     out = {"knee": np.zeros(p), "emg": np.zeros(p), "regularization": np.zeros(p), "effort": np.zeros(p)}
     sel = np.where(problem.flexor[None, :], m[:, None], n[:, None]) / problem.base_scale  # (P, M)
-    if problem.knee_target is not None and np.any(problem.biarticular):
-        knee = (fwd["knee_moment"] * (sel * problem.biarticular)[..., None]).sum(axis=1)
+    bi = np.asarray(problem.biarticular, dtype=bool)
+    if problem.knee_target is not None and np.any(bi):
+        knee = (fwd["knee_moment"][:, bi] if "knee_moment" in fwd  # step_h_forward's, else the forces'
+                else fwd["force"][:, bi] * fwd["knee_arm"][..., bi, :])
+        knee = (knee * sel[:, bi, None]).sum(axis=1)
         out["knee"] = knee_share_error(knee / problem.settings.model_mass, problem.knee_target)
-    out["emg"] = emg_disagreement(fwd["activation"], problem.emg_reference, problem.emg_weight)
+    a = fwd["activation"]
+    out["emg"] = emg_disagreement(a, problem.emg_reference, problem.emg_weight)
     if problem.n_subject_factors:
         out["regularization"] = regularization(u["strength"], u["l0_factor"], u["slack_factor"])
     # effort: F_max and the EMG gain trade off (force ∝ scale · g), a valley the hip moment
-    # cannot resolve; the least activation breaks the tie (the static-optimization criterion)
-    out["effort"] = np.mean(fwd["activation"] ** 2, axis=(-2, -1))
+    # cannot resolve; the least activation breaks the tie (the static-optimization criterion);
+    # the mean of a² over muscles and the cycle
+    out["effort"] = np.einsum("pmn,pmn->p", a, a) / (a.shape[-2] * a.shape[-1])
     return out
 
 
@@ -514,41 +535,19 @@ def solve_step_h(problem: Problem, report: ProgressReporter | None = None) -> np
     de_stage, polish_stage = CALIBRATION_STAGES[0][0], CALIBRATION_STAGES[1][0]
     callback = None
     if report is not None and report.active:  # without a display DE runs exactly as before
-        def callback(intermediate_result: Any) -> None:
-            # read-only: scipy calls it after each generation; returning None never stops the
-            # search and nothing here touches the optimizer's state or random generator
-            report(de_stage, intermediate_result.nit / s.maxiter)
+        def callback(generation: int) -> None:
+            # read-only: nothing here touches the optimizer's state or random generator
+            report(de_stage, generation / s.maxiter)
 
-    de = differential_evolution(
-        objective, bounds=[tuple(b) for b in bounds], seed=s.seed, vectorized=True,
-        updating="deferred", popsize=s.popsize, maxiter=s.maxiter, tol=s.tol,
-        mutation=DE_MUTATION, recombination=DE_RECOMBINATION, init="latinhypercube",
-        polish=False, callback=callback,
-    )
+    best, _, _ = differential_evolution(
+        objective, bounds, seed=s.seed, popsize=s.popsize, maxiter=s.maxiter, tol=s.tol,
+        mutation=DE_MUTATION, recombination=DE_RECOMBINATION, callback=callback)
     if report is not None:
         report(de_stage, 1.0)
-    z0 = np.clip(de.x, bounds[:, 0], bounds[:, 1])
-    width = bounds[:, 1] - bounds[:, 0]
-
-    def fun_and_grad(z: np.ndarray) -> tuple[float, np.ndarray]:
-        # central differences, all 2S + 1 points in one vectorized call; steps shrink near a
-        # bound so no point leaves the box
-        h = 1e-6 * width
-        up = np.minimum(z + h, bounds[:, 1]) - z
-        dn = z - np.maximum(z - h, bounds[:, 0])
-        pts = np.concatenate([z[:, None], z[:, None] + np.diag(up), z[:, None] - np.diag(dn)], axis=1)
-        f = objective(pts)
-        k = z.size
-        grad = (f[1:k + 1] - f[k + 1:]) / np.where(up + dn > 0, up + dn, 1.0)
-        return float(f[0]), grad
-
-    polished = minimize(fun_and_grad, z0, jac=True, method="L-BFGS-B",
-                        bounds=[tuple(b) for b in bounds], options={"maxiter": 500, "ftol": 1e-12})
-    z = np.clip(polished.x, bounds[:, 0], bounds[:, 1])
-    if not float(objective(z[:, None])[0]) <= float(objective(z0[:, None])[0]):
-        z = z0
-    # L-BFGS-B stops at the objective's jumps and kinks; a derivative-free, vectorized pattern
-    # search then walks the flat valley (kernel.py; issue 11's 5-seed energy spread)
+    # a gradient polish (L-BFGS-B, central differences) stops at once at the objective's jumps
+    # and kinks on most seeds; a derivative-free, vectorized pattern search with pattern moves
+    # walks the valley instead (kernel.py; issue 11's 5-seed energy spread)
+    z = np.clip(best, bounds[:, 0], bounds[:, 1])
     z, _, _ = pattern_search(objective, z, bounds)
     if report is not None:
         report(polish_stage, 1.0)

@@ -133,7 +133,7 @@ STEP_I_ZOOMS = 2
 #: objective than 12 × 400 generations alone on each of 5 seeds, and the metabolic energy at
 #: J = 0 spreads 1.2 % instead of 8 % (docs/calibration.md; benchmarks/bench_calibrate.py).
 DE_POPSIZE = 12
-DE_MAXITER = 150
+DE_MAXITER = 100
 DE_TOL = 1e-7
 DE_MUTATION = (0.5, 1.0)
 DE_RECOMBINATION = 0.9
