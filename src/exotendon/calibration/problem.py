@@ -450,12 +450,12 @@ def optimal_scales(problem: Problem, z: np.ndarray) -> dict[str, np.ndarray]:
     flex = problem.flexor
     # hip moment per unit force scale [N·m/kg per N]: (M, N) with the precomputed inputs
     per_force = fwd["hip_arm"] / problem.base_scale[:, None] / problem.settings.model_mass
-    mm = fwd["force"] * per_force
-    u = mm[:, flex].sum(axis=1)  # (P, N)
-    w = mm[:, ~flex].sum(axis=1)
+    # flexor and extensor moments at unit scales, u and w (P, N): one (2, M) @ (M, N) per member
+    both = np.matmul(np.stack([flex, ~flex]).astype(float), fwd["force"] * per_force)
+    u, w = both[:, 0], both[:, 1]
     r = problem.target - problem.passive / problem.settings.model_mass  # (N,)
-    uu, ww, uw = (u * u).sum(-1), (w * w).sum(-1), (u * w).sum(-1)
-    ur, wr, rr = (u * r).sum(-1), (w * r).sum(-1), float(r @ r)
+    uu, ww, uw = np.einsum("pn,pn->p", u, u), np.einsum("pn,pn->p", w, w), np.einsum("pn,pn->p", u, w)
+    ur, wr, rr = u @ r, w @ r, float(r @ r)
     lo, hi = FORCE_SCALE_BOUNDS
     tiny = 1e-300
     det = uu * ww - uw * uw
