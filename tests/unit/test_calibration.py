@@ -570,3 +570,46 @@ def test_pattern_search_is_monotone_and_crosses_a_jump():
     assert value == pytest.approx(float(f(z[:, None])[0]), abs=0.0)
     np.testing.assert_allclose(z, [0.3, 0.5, -0.25], atol=1e-3)  # at the jump's lower side
     assert 0 < sweeps <= 200 and np.all((z >= box[:, 0]) & (z <= box[:, 1]))
+
+
+def test_pattern_moves_follow_a_diagonal_valley(monkeypatch):
+    # a narrow valley along z0 = z1: no single-coordinate move improves once on its floor, so the
+    # coordinate search alone halves its steps to the end; the pattern moves walk along it
+    from exotendon.calibration import kernel as K
+
+    def f(z):
+        z = np.asarray(z, dtype=float)
+        return 1e4 * (z[0] - z[1]) ** 2 + (z[0] + z[1] - 1.2) ** 2  # minimum 0 at (0.6, 0.6)
+
+    box = np.array([[-2.0, 2.0], [-2.0, 2.0]])
+    start = np.zeros(2)
+    _, with_moves, _ = K.pattern_search(f, start, box)
+    monkeypatch.setattr(K, "PATTERN_EXTRAPOLATIONS", ())
+    _, coordinate_only, _ = K.pattern_search(f, start, box)
+    assert coordinate_only <= float(f(start[:, None])[0])  # monotone either way
+    assert with_moves < 0.01 < coordinate_only and with_moves < 0.01 * coordinate_only
+
+
+def test_differential_evolution_finds_a_minimum_on_the_bound_and_is_seeded():
+    from exotendon.calibration.kernel import differential_evolution
+
+    calls = []
+
+    def f(z):  # (S, P) -> (P,): a shifted sphere whose minimizer has one coordinate on the bound
+        calls.append(z.shape)
+        return ((z - np.array([[0.3], [-0.2], [1.7]])) ** 2).sum(axis=0)
+
+    box = np.array([[-1.0, 1.0], [-1.0, 1.0], [-1.0, 1.0]])
+    options = dict(popsize=10, maxiter=300, tol=1e-12, mutation=(0.5, 1.0), recombination=0.9)
+    x, value, generations = differential_evolution(f, box, seed=5, **options)
+    assert all(shape == (3, 30) for shape in calls)  # the whole population in every call
+    assert 1 <= generations <= 300 and len(calls) == generations + 1
+    np.testing.assert_allclose(x, [0.3, -0.2, 1.0], atol=1e-3)
+    assert value == pytest.approx(0.49, abs=1e-5) and value == pytest.approx(float(f(x[:, None])[0]), abs=0)
+    again = differential_evolution(f, box, seed=5, **options)
+    other = differential_evolution(f, box, seed=6, **options)
+    assert np.array_equal(again[0], x) and again[1] == value  # bit-identical for a seed
+    assert not np.array_equal(other[0], x)
+    # a budget-limited run stops at maxiter, inside the box
+    short = differential_evolution(f, box, seed=5, **{**options, "maxiter": 3})
+    assert short[2] == 3 and np.all(np.abs(short[0]) <= 1.0)

@@ -29,9 +29,9 @@ Step H (eqs. 15–18)
     rigid-tendon forward model ``F_T = A a + P`` (``muscle.rigid_force_coefficients``) and the
     model's net hip moment ``M_mo = Σ_i U_i,hip F_T,i + M_p`` (N·m, flexion positive; the paper's
     eq. 16 is written extension-positive).  The objective is the RMSE (eq. 17) of ``M_mo / m_model``
-    against the measured hip moment (N·m/kg), minimized with ``scipy.optimize.differential_evolution``
-    (the whole population evaluated in one NumPy call; seeded) and polished with L-BFGS-B within
-    the bounds.  M_mo is affine in (m, n), so for every candidate m and n are solved exactly (a
+    against the measured hip moment (N·m/kg), minimized by differential evolution
+    (``kernel.differential_evolution``: the whole population evaluated in one NumPy call; seeded)
+    and polished by a vectorized pattern search within the bounds (``kernel.pattern_search``).  M_mo is affine in (m, n), so for every candidate m and n are solved exactly (a
     box-constrained 2-D least squares) and the global search runs over the other unknowns: the
     same problem, better conditioned (a solver choice, not a change of formulation).  Bounds: eq. (18) (its second β1 line is a typo and is ignored) and
     ``0.5 ≤ m, n ≤ 1.5``.  The constraint that every β_ij(t) = β⁰_ij + κ_ij θ_j(t) stays inside

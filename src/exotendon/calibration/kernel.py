@@ -208,7 +208,8 @@ def differential_evolution(objective, bounds: np.ndarray, *, seed: int, popsize:
 
 #: Pattern-search polish of step H (:func:`pattern_search`): at most this many sweeps; the
 #: first step is PATTERN_STEP × the bound width of each unknown, halved whenever no move
-#: improves, down to PATTERN_MIN_STEP × the width. Our choices (default cycle, 5 seeds,
+#: improves, down to PATTERN_MIN_STEP × the width. Our choices (default cycle, 5 seeds, after
+#: DE 100 generations: 150 sweeps reach a mean step-H objective of 0.10327, 100 sweeps 0.10353;
 #: docs/calibration.md "Performance").
 PATTERN_SWEEPS = 150
 PATTERN_STEP = 0.02
@@ -216,10 +217,12 @@ PATTERN_MIN_STEP = 1e-5
 #: Trial moves per unknown and sweep, in units of the current step (default cycle, 5 seeds: these
 #: 4 give the same objective and a smaller energy spread, 1.2 %, at 0.8× the time of 8 moves).
 PATTERN_OFFSETS = (-1.0, -0.5, 0.5, 1.0)
-#: Pattern moves (Hooke & Jeeves 1961): each sweep also tries z + α (z − z_k) for these α, z_k
-#: the point PATTERN_MEMORY accepted moves back, so that the search follows a valley that is
-#: not along a coordinate (default cycle, 5 seeds: the same objective in about half the sweeps;
-#: a memory of 1 move, the textbook pattern move, hardly helps there).
+#: Pattern moves (Hooke & Jeeves 1961): once the steps have halved, each sweep also tries
+#: z + α (z − z_k) for these α, z_k the point PATTERN_MEMORY accepted moves back, so that the
+#: search follows a valley that is not along a coordinate. Default cycle, from the same 5 DE
+#: points (scipy DE, 150 generations): mean step-H objective 0.10312 after 150 sweeps with them,
+#: 0.10336 after 200 coordinate sweeps without (tried from the first sweep on, 200 sweeps: a
+#: memory of 6 moves 0.10310, of 1 move, the textbook pattern move, 0.10335).
 PATTERN_EXTRAPOLATIONS = (1.0, 2.0, 4.0, 8.0)
 PATTERN_MEMORY = 6
 

@@ -338,7 +338,7 @@ def step_h_activation(problem: Problem, delay: np.ndarray, gain: np.ndarray,
         if problem.fixed is not None and shape is not None:  # the stored spectrum (kernel.py)
             e = delayed_activation(problem.fixed, problem.emg.shape[-1], delay, shape)
             return offset[..., None] + (1.0 - offset[..., None]) * gain[..., None] * e
-        # a Fourier phase shift: smooth in d, so the L-BFGS-B polish can move the delays
+        # a Fourier phase shift: smooth in d (linear interpolation has a kink at every sample)
         e = spectral_delay(problem.emg, np.asarray(delay, float), float(problem.gait.stride_time))
         if shape is not None:
             e = shape_factor_map(np.clip(e, 0.0, 1.0), np.asarray(shape, float)[..., None])

@@ -125,13 +125,15 @@ SEED_TIE_TOLERANCE = 1e-4
 #: Step I grid: candidates per pass and zoom passes (each pass ±2 cells of the previous best).
 STEP_I_GRID = 161
 STEP_I_ZOOMS = 2
-#: Differential-evolution settings (scipy's names; deterministic for a seed).  popsize is per
+#: Differential-evolution settings (scipy's names, calibration/kernel.py; deterministic for a seed).  popsize is per
 #: searched unknown (m and n are solved exactly, so 12 × 15 = 180 members for the improved
 #: variant); tol is kept tiny so that maxiter is the budget (tol = 1e-3 stopped every seed early
-#: in one local optimum on rajagopal2016).  Tuned on the default cycle: 12 × 150 generations,
-#: then the L-BFGS-B and pattern-search polishes (calibration/kernel.py), reach a lower step-H
-#: objective than 12 × 400 generations alone on each of 5 seeds, and the metabolic energy at
-#: J = 0 spreads 1.2 % instead of 8 % (docs/calibration.md; benchmarks/bench_calibrate.py).
+#: in one local optimum on rajagopal2016).  Tuned on the default cycle: 12 × 100 generations,
+#: then the pattern search with pattern moves (calibration/kernel.py), reach a lower mean step-H
+#: objective over 5 seeds than 12 × 150 generations with 200 coordinate sweeps (0.10327 against
+#: 0.10334), the metabolic energy at J = 0 spreading 1.6 % (8 % after 12 × 400 generations
+#: alone); with 80 generations one seed in five lands in a worse basin (docs/calibration.md;
+#: benchmarks/bench_calibrate.py).
 DE_POPSIZE = 12
 DE_MAXITER = 100
 DE_TOL = 1e-7
