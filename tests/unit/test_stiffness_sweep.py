@@ -72,8 +72,16 @@ ATTRS = (
 
 @pytest.fixture(scope="module")
 def calibration():
-    """A real (quickly, coarsely fitted) compliant-tendon calibration of the default cycle."""
-    return calibrate(load_gait(), CalibrationSettings(variant="paper", popsize=4, maxiter=3))
+    """A real (quickly, coarsely fitted) compliant-tendon calibration of the default cycle.
+
+    Seed 2: a 3-generation fit is a near-random search, so which basin it lands in depends on the
+    optimizer's random stream. Since the vectorized DE (issue 13) seed 0 lands at joint R² 0.22,
+    where the iliopsoas fiber sits at l̃ = 0.9997 at 44 % GC: switched off, its fiber would cross
+    the paper's passive-curve step at l̃ = 1 and its force rise, so the bounded seed rule keeps
+    its activation (0.017) and the "flexors off" check below does not apply there. Seed 2
+    reaches the R² 0.38 basin this fixture had before (the paper variant's optimum, R² 0.380).
+    """
+    return calibrate(load_gait(), CalibrationSettings(variant="paper", popsize=4, maxiter=3, seed=2))
 
 
 @pytest.fixture(scope="module")
