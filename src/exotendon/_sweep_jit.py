@@ -19,6 +19,14 @@ from ._qp_jit import qp_row, scratch
 
 __all__ = ["consistency_check", "relax_and_solve"]
 
+#: Seed rule: a baseline activation within this distance of [0, 1] counts as inside, as a
+#: fraction of the muscle's a = 0 … 1 moment range. Equal to the calibration's
+#: ACTIVATION_TOLERANCE (its step-I activations are in [0, 1] to that tolerance;
+#: tests/unit/test_stiffness_sweep.py checks they agree): without it a baseline at a = −6e-7
+#: was clipped to a = 0 and the 6e-6 N·m counted as a shortfall at every J > 0, even where
+#: the spring gives no moment (docs/sweep.md, "Mode seed").
+BASELINE_SLACK = 1e-6
+
 
 @njit(cache=True, error_model="numpy")
 def consistency_check(rows, force, activation, active, passive, residual, best, last_gain, pinned,
@@ -100,7 +108,7 @@ NO_FLEXOR_DEMAND = 2
 _LO, _HI, _AF, _NEWF, _W1, _W2, _ROOM, _GIVEN, _MORE, _OPEN, _COL = range(3, 14)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _water_fill(ws, amount, w_row, room_row, given_row, g, rounds, unmet):
     """Share ``amount`` ≥ 0 among ``g`` muscles in proportion to the weights ``ws[w_row]`` ≥ 0,
     each capped at its room ``ws[room_row]``; a capped muscle's excess goes to the others in
@@ -156,8 +164,10 @@ def seed_sample(m_j, fi, ei, unmet, ws):
         ws[_LO, i] = lo
         ws[_HI, i] = hi
         c = min(max(b, lo), hi)
-        # a baseline outside its range by round-off only is inside
-        ws[_COL, i] = b if abs(c - b) <= unmet * (1.0 + abs(b)) else c
+        # a baseline outside its range by round-off only, or by less than the calibration's
+        # activation tolerance (BASELINE_SLACK of the a = 0 … 1 range), is inside
+        d = abs(c - b)
+        ws[_COL, i] = b if (d <= unmet * (1.0 + abs(b)) or d <= BASELINE_SLACK * (hi - lo)) else c
     pos = max(m_j, 0.0)
     neg = max(-m_j, 0.0)
     t = 0.0
@@ -244,18 +254,27 @@ def seed_rows(base, m_j, low, high, fi, ei, unmet):
 
 @njit(cache=True, error_model="numpy")
 def seed_step(rows, m_j, base_moment, base_force, arm, floor_moment, high, fi, ei, unmet,
-              force, moment, shortfall, branch, change):
+              force, moment, shortfall, branch, change, dirty):
     """One seed iteration of the stiffness rows ``rows``: the bounded rule (:func:`seed_sample`)
     at every cycle sample n with the baseline ``base_moment`` (M, N), the a = 0 moments
     ``floor_moment`` (M, N) and the a = 1 moments ``arm`` × ``high`` (K, M, N) [N·m], then the
     MTU forces F = F_base + (M_new − M_base) / arm (so that J = 0 is exact). Writes ``force``,
     ``moment`` (K, M, N), ``shortfall``, ``branch`` (K, N) and ``change`` (K,) = max |ΔF| [N]
-    of the row, in place."""
+    of the row, in place. Only the samples ``dirty`` (K, N) are recomputed (and marked clean): the
+    rule at a sample depends on nothing else that changes between iterations (its a = 1 moments),
+    so every other sample's result, and its force change (0, or NaN for a NaN force), is what it
+    was."""
     n_m, n = base_moment.shape
     ws = np.empty((14, n_m))
     for r in rows:
         worst = 0.0
         for s in range(n):
+            if not dirty[r, s]:
+                for i in range(n_m):
+                    if force[r, i, s] != force[r, i, s]:
+                        worst = np.nan
+                continue
+            dirty[r, s] = False
             for i in range(n_m):
                 ws[0, i] = base_moment[i, s]
                 ws[1, i] = floor_moment[i, s]
