@@ -41,8 +41,12 @@ def gait():
 
 @pytest.fixture(scope="module")
 def calibration(gait):
-    # the paper's model (the default before issue 10): its optimum rules are exercised here
-    return calibrate(gait, CalibrationSettings(**QUICK).replace(anatomy="paper"), variant="improved")
+    # the paper's model (the default before issue 10): its optimum rules are exercised here.
+    # Seed 10: the rules below need a coarse fit whose unconstrained seed-rule optimum is
+    # infeasible and where no spring helps static optimization, as this fixture's fit had; with
+    # the vectorized DE (issue 13) the 3-generation fits of seeds 0-11 meet both only for seed 10
+    # (seed 0: R² 0.986, its seed-rule optimum feasible)
+    return calibrate(gait, CalibrationSettings(**QUICK, seed=10).replace(anatomy="paper"), variant="improved")
 
 
 @pytest.fixture(scope="module")
