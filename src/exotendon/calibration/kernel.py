@@ -21,12 +21,14 @@ Examples
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from .. import geometry as geometry_module
+from .._curve_blocks import curve_blocks
 from ..muscle import MIN_FIBER_PROJECTION
 
 __all__ = ["FixedInputs", "forward_fixed", "delayed_activation", "differential_evolution", "pattern_search", "PATTERN_SWEEPS", "PATTERN_STEP",
@@ -106,6 +108,12 @@ def delayed_activation(fixed: FixedInputs, n: int, delay: np.ndarray, shape: np.
     return out
 
 
+@functools.lru_cache(maxsize=8)
+def _blocks(curves):
+    """The in-place evaluators of a curve set (one per set)."""
+    return curve_blocks(curves)
+
+
 def forward_fixed(problem: Any, u: dict[str, np.ndarray], activation: np.ndarray) -> dict[str, np.ndarray]:
     """The MTU forces of :func:`~exotendon.calibration.problem.step_h_forces` on the fixed inputs
     (pennation "none"), with the arrays they act through.
@@ -119,16 +127,22 @@ def forward_fixed(problem: Any, u: dict[str, np.ndarray], activation: np.ndarray
     curves = problem.curves
     l0 = f.l0 * u["l0_factor"][..., None]  # (P, M, 1)
     ls = f.ls * u["slack_factor"][..., None]
-    slack = f.mtu_length - ls  # fiber projection (pennation "none": the fiber length)
+    # C order throughout: the in-place curve evaluators work on flat views of these buffers
+    slack = np.subtract(f.mtu_length, ls, order="C")  # fiber projection (pennation "none": the fiber length)
     stretch = slack.max(axis=-1) / (l0 * f.cos_alpha0)[..., 0]  # (P, M) [l0] (monotone scaling)
     l_norm = np.maximum(slack, MIN_FIBER_PROJECTION * l0, out=slack)
     l_norm /= l0
-    v_norm = f.mtu_velocity / (f.vmax * l0)
+    v_norm = np.divide(f.mtu_velocity, f.vmax * l0, order="C")
     np.negative(v_norm, out=v_norm)
-    force = curves.active_force_length(l_norm)
-    force *= curves.force_velocity(v_norm)
+    # the curves in place (exotendon._curve_blocks: the same bits as the curve set's functions)
+    blocks, flat = _blocks(curves), l_norm.reshape(-1)
+    force, other = np.empty(l_norm.shape), np.empty(l_norm.shape)
+    blocks.active_force_length(flat, force.reshape(-1))
+    blocks.force_velocity(v_norm.reshape(-1), other.reshape(-1))
+    force *= other
     force *= activation
-    force += curves.passive_force_length(l_norm)
+    blocks.passive_force_length(flat, other.reshape(-1))
+    force += other
     force *= (u["scale"] / problem.base_scale * f.fmax[:, 0])[..., None]
     return {"force": force, "fiber_stretch": stretch, "hip_arm": f.hip_arm, "knee_arm": f.knee_arm,
             "mtu_length": f.mtu_length, "mtu_velocity": f.mtu_velocity}
