@@ -83,7 +83,7 @@ def calibrate(
     Examples
     --------
     >>> from exotendon.gait import load_gait
-    >>> cal = calibrate(load_gait(), variant="paper", seed=1)   # < 1 s; "improved" takes ~2 s
+    >>> cal = calibrate(load_gait(), variant="paper", seed=1)   # < 1 s; "improved" takes ~1.5 s
     >>> cal.metrics.n_unknowns_h
     8
     >>> round(cal.metrics.joint_r2, 2)    # the 8-unknown paper model fits the real cycle poorly
