@@ -6,11 +6,14 @@ in memory):
 - ``python -c pass`` (the interpreter's own start-up: the reference of the import times),
   ``python -c "import exotendon"`` and ``python -c "import exotendon.gait"``;
 - the command line itself, ``python -m exotendon run --out DIR --quiet [extra options]``;
-- the same study staged through the API in one process, timed by stage: **import** (the command
-  line's modules and the settings, ``exotendon.cli`` + ``StudySettings()``), **read** (the gait
-  data), **calibrate**, **sweep**, **summary** (``Study.from_results``), **write**
-  (calibration.json, results.nc, summary.json/csv), **figures** (figures/*.png) and **report**
-  (report.html); the imports a stage needs first are timed in that stage;
+- the same study staged through the API in one process, as the command line runs it, timed by
+  stage: **import** (the command line's modules and the settings, ``exotendon.cli`` +
+  ``StudySettings()``), **read** (the start of the figure process, ``study.figure_workers``, and
+  the gait data), **calibrate**, **sweep**, **summary** (``Study.from_results``), **write**
+  (calibration.json, results.nc, summary.json/csv, while the figure process draws), **figures**
+  (the wait for figures/*.png) and **report** (report.html); the imports a stage needs first are
+  timed in that stage. The CPU time of the figure process (its start-up, which overlaps the
+  calibration, and its drawing) counts in **figures**, where it is reaped;
 - the figures alone (``plots.save_figures`` of the results.nc just written, matplotlib imported
   cold) twice: as drawn now, and with the reference layout of the previous implementation
   (matplotlib's constrained layout, one figure after the other).
@@ -60,28 +63,34 @@ def _child_stages(out: str, extra: list[str]) -> None:
     if extra:
         settings = _settings_of(extra)
     t["import"], c["import"] = time.perf_counter(), _cpu()
+    import exotendon.study
     from exotendon.study import Study, load_data
-
-    gait = load_data(settings)
-    t["read"], c["read"] = time.perf_counter(), _cpu()
-    from exotendon.calibration import calibrate
-
-    calibration = calibrate(gait, settings.calibration, model=settings.model)
-    t["calibrate"], c["calibrate"] = time.perf_counter(), _cpu()
-    from exotendon.stiffness_sweep import sweep
-
-    result = sweep(calibration, settings.sweep, spring=settings.spring)
-    t["sweep"], c["sweep"] = time.perf_counter(), _cpu()
-    study = Study.from_results(calibration, result, settings, gait)
-    t["summary"], c["summary"] = time.perf_counter(), _cpu()
-    marks: dict[tuple[str, float], tuple[float, float]] = {}
-
-    def progress(stage: str, fraction: float) -> None:
-        marks.setdefault((stage.split()[0], fraction), (time.perf_counter(), _cpu()))
 
     folder = Path(out)
     folder.mkdir(parents=True)
-    study.write(folder, progress=progress)
+    with _figure_workers(exotendon.study, settings) as figures:  # as `exotendon run` does
+        gait = load_data(settings)
+        t["read"], c["read"] = time.perf_counter(), _cpu()
+        from exotendon.calibration import calibrate
+
+        calibration = calibrate(gait, settings.calibration, model=settings.model)
+        t["calibrate"], c["calibrate"] = time.perf_counter(), _cpu()
+        if figures is not None:  # as `exotendon run` does: figures 4 and 5 drawn during the sweep
+            figures.start(None, calibration.timeseries, folder / "figures")
+        from exotendon.stiffness_sweep import sweep
+
+        result = sweep(calibration, settings.sweep, spring=settings.spring)
+        t["sweep"], c["sweep"] = time.perf_counter(), _cpu()
+        study = Study.from_results(calibration, result, settings, gait)
+        t["summary"], c["summary"] = time.perf_counter(), _cpu()
+        marks: dict[tuple[str, float], tuple[float, float]] = {}
+
+        def progress(stage: str, fraction: float) -> None:
+            if figures is not None and stage.startswith("Drawing") and fraction == 1.0:
+                figures.close()  # done drawing: reaped now, so that its CPU time counts in this stage
+            marks.setdefault((stage.split()[0], fraction), (time.perf_counter(), _cpu()))
+
+        study.write(folder, progress=progress, **({} if figures is None else {"figures": figures}))
     end = (time.perf_counter(), _cpu())
     (t["write"], c["write"]) = marks.get(("Drawing", 0.0), end)
     (t["figures"], c["figures"]) = marks.get(("Drawing", 1.0), end)
@@ -92,6 +101,15 @@ def _child_stages(out: str, extra: list[str]) -> None:
         times[f"{stage} cpu"] = c[stage] - c[previous]
         previous = stage
     print(json.dumps(times))
+
+
+def _figure_workers(study_module, settings):
+    """``exotendon.study.figure_workers(settings)``, the figure process ``exotendon run`` starts
+    before it calibrates (a null context in a version without it)."""
+    import contextlib
+
+    start = getattr(study_module, "figure_workers", None)
+    return contextlib.nullcontext() if start is None else start(settings)
 
 
 def _cpu() -> float:

@@ -67,7 +67,7 @@ from .study import (  # noqa: F401  (file names and writers, re-exported from wh
     CALIBRATION_FILE, CALIBRATION_GROUP, DESIGN_FIGURE, DESIGN_FILE, DESIGN_SUMMARY_JSON, FIGURES_DIR,
     REPORT_FILE, RESULTS_FILE, SUMMARY_CSV, SUMMARY_JSON, TIMESERIES_FILE, write_results,
 )
-from .study import Study, design_summary, read_results, write_design, write_figures
+from .study import Study, design_summary, figure_workers, read_results, write_design, write_figures
 
 if TYPE_CHECKING:  # pragma: no cover
     from .config import StudySettings
@@ -269,15 +269,20 @@ def run(
     check_memory(cfg)
     backend = _backend()
     t0 = time.perf_counter()
-    with _staging(target, force, run_inputs(cfg, config)) as tmp, _Progress(quiet) as progress:
+    # figure_workers: the figure process starts now (matplotlib is made ready on the other core
+    # while this one calibrates) and draws while the other files are written; same files
+    with _staging(target, force, run_inputs(cfg, config)) as tmp, figure_workers(cfg) as figures, \
+            _Progress(quiet) as progress:
         with progress.stage("Reading gait data"):
             gait = _load_gait(cfg, backend)
         with progress.stage("Calibrating") as report:
             calibration = backend.calibrate(gait, cfg.calibration, model=cfg.model, **progress.api_kwargs(report))
+        if figures is not None:  # figures 4 and 5 need only the calibration: drawn during the sweep
+            figures.start(None, getattr(calibration, "timeseries", None), tmp / FIGURES_DIR)
         with progress.stage(f"Sweeping {cfg.sweep.n_stiffness} stiffnesses ({cfg.sweep.redistribution})") as report:
             result = backend.sweep(calibration, cfg.sweep, spring=cfg.spring, **progress.api_kwargs(report))
         the_study = Study.from_results(calibration, result, cfg, gait)
-        the_study.write(tmp, progress=progress.stages())
+        the_study.write(tmp, progress=progress.stages(), figures=figures)
         summary = the_study.summary
     progress.done(
         f"exotendon: wrote {target} in {time.perf_counter() - t0:.1f} s: optimal stiffness "

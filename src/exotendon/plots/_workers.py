@@ -8,6 +8,11 @@ again by the caller afterwards, serially, so its error surfaces there as it woul
 workers; the files written are the same either way. Forking is used only where it is the
 platform's native way to start a process (Linux), and never from a daemonic process.
 
+A run can also start its figure process before it has anything to draw (:class:`Server`):
+forked at the start, it imports matplotlib and draws a first small figure while the run
+computes on the other core, then draws the batches of figures sent to it (forking more
+workers as above) and answers, for each batch, whether every figure of it was written.
+
 Examples
 --------
 >>> done = []
@@ -22,9 +27,9 @@ import multiprocessing
 import os
 import sys
 import warnings
-from typing import Callable, Sequence
+from typing import Any, Callable, Optional, Sequence
 
-__all__ = ["default_workers", "draw_all"]
+__all__ = ["default_workers", "draw_all", "Server"]
 
 
 def default_workers(n_jobs: int) -> int:
@@ -68,8 +73,12 @@ def draw_all(jobs: Sequence[Callable[[], None]], *, workers: int) -> None:
     counter = multiprocessing.Value("i", 0)
     done = multiprocessing.Array("b", len(jobs))
 
+    parent = os.getpid()
+
     def take_jobs() -> None:
         while True:
+            if os.getppid() != parent and os.getpid() != parent:  # the caller is gone: stop
+                return
             with counter.get_lock():
                 k = counter.value
                 counter.value += 1
@@ -122,3 +131,138 @@ def _stop(children: list[int]) -> None:
             os.kill(pid, signal.SIGTERM)
         except OSError:
             pass
+
+
+# ----------------------------------------------------------------------------- a process started early
+
+
+class Server:
+    """A forked process, started now, that gets ready to draw (``prepare()``) while this one
+    goes on, then runs the batches sent to it with ``run(batch)``, one after the other.
+
+    ``send(batch)`` hands one batch over (pickled through a pipe) and returns at once;
+    ``receive()`` waits for the oldest batch sent and returns what ``run`` returned for it,
+    or raises :class:`ServerFailed` when ``run`` raised or the process is gone (the caller
+    then does the work itself, where an error surfaces as usual). ``close()`` stops the
+    process: at once when it is idle, by SIGTERM when a batch is still running (an
+    interrupted run does not wait for its figures). The process never runs this one's exit code
+    (``os._exit``), ignores SIGINT (the caller, which gets it too, closes it) and takes nothing
+    from this one but what a fork copies.
+
+    Parameters
+    ----------
+    prepare : callable
+        Run first in the new process (imports, a first drawing); its errors are ignored there
+        (a batch then fails or succeeds on its own).
+    run : callable
+        ``run(batch)`` in the new process; its return value (picklable) goes back.
+    """
+
+    def __init__(self, prepare: Callable[[], None], run: Callable[[Any], Any]) -> None:
+        from multiprocessing.connection import Pipe
+
+        if not _can_fork():
+            raise OSError("cannot fork a figure process on this platform")
+        here, there = Pipe(duplex=True)
+        for stream in (sys.stdout, sys.stderr):  # nothing buffered that the child could write again
+            try:
+                stream.flush()
+            except (AttributeError, OSError, ValueError):
+                pass
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)  # Python ≥ 3.12 on fork with threads
+            pid = os.fork()
+        if pid == 0:  # the server: never returns
+            here.close()
+            _serve(there, prepare, run)
+        there.close()
+        self.pid: Optional[int] = pid
+        self._conn = here
+        self._pending = 0
+
+    @property
+    def alive(self) -> bool:
+        """The process is running and its pipe open."""
+        return self.pid is not None and not self._conn.closed
+
+    def send(self, batch: Any) -> None:
+        """Hand ``batch`` to the process (raises :class:`ServerFailed` if it is gone)."""
+        if not self.alive:
+            raise ServerFailed("the figure process is not running")
+        try:
+            self._conn.send(batch)
+        except (OSError, EOFError, ValueError) as exc:
+            self.close()
+            raise ServerFailed(f"the figure process is gone ({exc})") from None
+        self._pending += 1
+
+    def receive(self) -> Any:
+        """What ``run`` returned for the oldest batch sent (waits for it)."""
+        if self._pending <= 0 or not self.alive:
+            raise ServerFailed("no batch is running in the figure process")
+        try:
+            status, value = self._conn.recv()
+        except (OSError, EOFError, ValueError) as exc:
+            self.close()
+            raise ServerFailed(f"the figure process is gone ({exc or type(exc).__name__})") from None
+        self._pending -= 1
+        if status != "ok":
+            raise ServerFailed(str(value))
+        return value
+
+    def close(self) -> None:
+        """Stop the process (SIGTERM if a batch is still running) and reap it."""
+        if self.pid is None:
+            return
+        pid, self.pid = self.pid, None
+        try:
+            if self._pending > 0:
+                _stop([pid])
+            else:
+                self._conn.send(None)
+        except (OSError, ValueError):
+            _stop([pid])
+        finally:
+            self._conn.close()
+            try:
+                os.waitpid(pid, 0)
+            except ChildProcessError:
+                pass
+
+
+class ServerFailed(RuntimeError):
+    """A batch did not run in the :class:`Server` (an error there, or the process is gone)."""
+
+
+def _serve(conn: Any, prepare: Callable[[], None], run: Callable[[Any], Any]) -> None:
+    """The body of a :class:`Server` process: prepare, then run batches until told to stop."""
+    import signal
+    import traceback
+
+    code = 1
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        for name in ("SIGTERM", "SIGHUP"):
+            if hasattr(signal, name):
+                signal.signal(getattr(signal, name), signal.SIG_DFL)
+        try:
+            prepare()
+        except Exception:  # a failing batch reports its own error
+            pass
+        while True:
+            try:
+                batch = conn.recv()
+            except (OSError, EOFError):  # the caller is gone
+                break
+            if batch is None:
+                code = 0
+                break
+            try:
+                answer = ("ok", run(batch))
+            except Exception:
+                answer = ("error", traceback.format_exc(limit=4))
+            conn.send(answer)
+    except BaseException:
+        pass
+    finally:
+        os._exit(code)

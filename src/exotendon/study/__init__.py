@@ -40,12 +40,15 @@ from .files import (
 from .settings import data_block, data_source, design_summary, load_data, settings_block, write_calibration, write_design
 
 if TYPE_CHECKING:  # pragma: no cover
+    import contextlib
+
     import xarray as xr
 
     from ..config import StudySettings
+    from ..plots import FigureWorkers
 
 __all__ = [
-    "Study", "run_study", "StudyFileError", "netcdf_ready", "write_results", "read_results",
+    "Study", "run_study", "figure_workers", "StudyFileError", "netcdf_ready", "write_results", "read_results",
     "calibration_parameter_rows", "data_block", "data_source", "settings_block", "load_data", "write_figures", "write_calibration",
     "design_summary", "write_design", "RESULTS_FILE", "SUMMARY_JSON", "SUMMARY_CSV", "CALIBRATION_FILE",
     "TIMESERIES_FILE", "FIGURES_DIR", "REPORT_FILE", "CALIBRATION_GROUP", "DESIGN_FILE",
@@ -129,12 +132,19 @@ class Study:
         """The output folder of the settings (summary ``settings.output.directory``)."""
         return Path(self.summary.get("settings", {}).get("output", {}).get("directory", "exotendon-out"))
 
-    def write(self, folder: Path, *, progress: Optional[Progress] = None) -> None:
+    def write(self, folder: Path, *, progress: Optional[Progress] = None,
+              figures: "FigureWorkers | None" = None) -> None:
         """Write the study's files into the existing, empty ``folder`` (not atomic: see
-        :meth:`save`); figures/ and report.html as summary ``settings.output`` says."""
+        :meth:`save`); figures/ and report.html as summary ``settings.output`` says.
+
+        ``figures`` (the run's :func:`figure_workers`) draws the figures in its process, from
+        the start of this call, while the other files are written here."""
         from ..report import summary_csv_columns, summary_json_text, summary_rows
 
         folder = Path(folder)
+        output = self.summary.get("settings", {}).get("output", {})
+        if figures is not None and output.get("figures", True):
+            figures.start(self.sweep, self.timeseries, folder / FIGURES_DIR)
         stage = "Writing results.nc, summary.json, summary.csv"
         report_stage(progress, stage, 0.0)
         self.calibration.save(folder / CALIBRATION_FILE)
@@ -146,13 +156,12 @@ class Study:
         muscles = [str(m) for m in self.sweep["muscle"].values]
         write_csv(folder / SUMMARY_CSV, summary_rows(self.sweep), summary_csv_columns(muscles))
         report_stage(progress, stage, 1.0)
-        output = self.summary.get("settings", {}).get("output", {})
         if output.get("figures", True):
             write_figures(folder, self.sweep, self.timeseries, self.summary, self.parameters,
-                          report=bool(output.get("report", True)), progress=progress)
+                          report=bool(output.get("report", True)), progress=progress, pool=figures)
 
     def save(self, folder: Optional[Path] = None, *, overwrite: bool = False,
-             progress: Optional[Progress] = None) -> Path:
+             progress: Optional[Progress] = None, figures: "FigureWorkers | None" = None) -> Path:
         """Write what ``exotendon run`` writes into ``folder`` (default :attr:`folder`),
         atomically: into a temporary folder beside it, renamed at the end.
 
@@ -164,6 +173,9 @@ class Study:
             Replace an existing ``folder``.
         progress : callable, optional
             ``progress(stage, fraction)`` per writing stage.
+        figures : FigureWorkers, optional
+            The run's figure process (:func:`figure_workers`, started before the study ran);
+            the files are the same with or without it.
 
         Returns
         -------
@@ -177,7 +189,7 @@ class Study:
         """
         folder = self.folder if folder is None else Path(folder)
         with StagedFolder(folder, overwrite) as tmp:
-            self.write(tmp, progress=progress)
+            self.write(tmp, progress=progress, figures=figures)
         return folder
 
     @classmethod
@@ -199,6 +211,36 @@ def _prefixed(progress: Optional[Progress], prefix: str) -> dict[str, Any]:
     if progress is None:
         return {}
     return {"progress": lambda stage, fraction: progress(f"{prefix}: {stage}", fraction)}
+
+
+def figure_workers(settings: "StudySettings | None" = None) -> "contextlib.AbstractContextManager":
+    """The figure process of a run, to enter at its beginning: it gets matplotlib ready while
+    the study computes, then draws the figures while :meth:`Study.write` writes the other
+    files (:class:`exotendon.plots.FigureWorkers`, started only where it can help: see there).
+
+    Returns
+    -------
+    context manager
+        Gives the :class:`~exotendon.plots.FigureWorkers` (pass it to :meth:`Study.save` /
+        :meth:`Study.write` as ``figures=``), or None when the settings write no figures;
+        leaving it stops the process.
+
+    Examples
+    --------
+    >>> from exotendon.config import StudySettings
+    >>> from exotendon.study import figure_workers, run_study
+    >>> with figure_workers(StudySettings()) as figures:  # doctest: +SKIP
+    ...     run_study(None).save("my-study", figures=figures)
+    PosixPath('my-study')
+    """
+    import contextlib
+
+    output = getattr(settings, "output", None)
+    if output is not None and not getattr(output, "figures", True):
+        return contextlib.nullcontext()
+    from ..plots import FigureWorkers
+
+    return FigureWorkers()
 
 
 def run_study(gait: Any, settings: "StudySettings | None" = None, progress: Optional[Progress] = None) -> Study:

@@ -299,7 +299,7 @@ def report_stage(progress: Optional[Progress], name: str, fraction: float) -> No
 
 def write_figures(folder: Path, sweep: "xr.Dataset", timeseries: "xr.Dataset | None", summary: Mapping[str, Any],
                   parameters: list, *, report: bool = True, progress: Optional[Progress] = None,
-                  design: "xr.Dataset | None" = None) -> None:
+                  design: "xr.Dataset | None" = None, pool: Any = None) -> None:
     """Draw ``folder/figures/fig04…fig13.png`` and, with ``report``, write ``folder/report.html``
     (the interactive page of the sweep, the ``summary`` numbers and the ``parameters`` table;
     docs/report.md).
@@ -321,12 +321,14 @@ def write_figures(folder: Path, sweep: "xr.Dataset", timeseries: "xr.Dataset | N
         ``progress(stage, fraction)``, called at the start (0) and end (1) of each stage.
     design : xarray.Dataset, optional
         A design map (:func:`exotendon.design.design_map`) for the report's heat map.
+    pool : exotendon.plots.FigureWorkers, optional
+        The run's figure process, which draws the figures (``plots.save_figures(pool=...)``).
     """
     from .. import plots
     from ..report import extra_sections, render_report, report_payload
 
     report_stage(progress, "Drawing figures 4-13", 0.0)
-    plots.save_figures(sweep, timeseries, Path(folder) / FIGURES_DIR)
+    plots.save_figures(sweep, timeseries, Path(folder) / FIGURES_DIR, pool=pool)
     report_stage(progress, "Drawing figures 4-13", 1.0)
     if report:
         report_stage(progress, "Writing report.html", 0.0)
