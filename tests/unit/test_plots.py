@@ -9,6 +9,7 @@ muscle moments, MDC from |moments|, the optimum at the minimum of the total ener
 from __future__ import annotations
 
 import json
+import sys
 
 import numpy as np
 import pytest
@@ -425,3 +426,87 @@ def test_fixed_margins_keep_every_label_inside_the_figure_and_panels_apart():
                 overlap_w = min(a.x1, b.x1) - max(a.x0, b.x0)
                 overlap_h = min(a.y1, b.y1) - max(a.y0, b.y0)
                 assert min(overlap_w, overlap_h) <= 1.0, (spec.stem, a, b)
+
+
+# --------------------------------------------------------------------------- the figure process of a run
+
+needs_fork = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the figure process is forked (Linux only)")
+
+
+@needs_fork
+def test_figure_process_started_before_the_data_draws_the_pixels_of_a_serial_drawing(synthetic_figures, tmp_path,
+                                                                                     monkeypatch):
+    """A FigureWorkers process, started before the Datasets exist, draws figures 4-5 when given
+    the time series and the others when given the sweep; the PNGs have the pixels of
+    save_figures without it (synthetic_figures) and this process draws none of them."""
+    from PIL import Image
+
+    sw, ts = synthetic_sweep(), synthetic_timeseries()
+    with plots.FigureWorkers(start=True) as pool:
+        assert pool.running and pool.pid is not None
+        pool.start(None, ts, tmp_path / "figures")
+        drawn_here = []
+        monkeypatch.setattr(plots, "_draw", lambda *args: drawn_here.append(args))  # here only: forked before
+        files = plots.save_figures(sw, ts, tmp_path / "figures", pool=pool)
+    assert not pool.running and drawn_here == []
+    assert list(files.paths) == list(synthetic_figures.paths)
+    for stem, path in files.paths.items():
+        serial = np.asarray(Image.open(synthetic_figures.paths[stem]))
+        assert np.array_equal(np.asarray(Image.open(path)), serial), stem
+
+
+@needs_fork
+def test_figures_the_process_did_not_write_are_drawn_here_and_their_error_raised_here(tmp_path, figures_not_drawn):
+    sw = synthetic_sweep()
+    with plots.FigureWorkers(start=True) as pool:  # an error in the figure process: drawn again here
+        with pytest.raises(KeyError, match="mdc"):
+            plots.save_figures(sw.drop_vars("mdc"), None, tmp_path / "a", pool=pool)
+        assert pool.running  # the next batch is still the process's
+        files = plots.save_figures(sw, None, tmp_path / "b", pool=pool)
+        assert not [p for p in figures_not_drawn if p.parent == tmp_path / "b"]  # all by the process
+    assert all(path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for path in files.paths.values())
+    import os
+    import signal
+
+    with plots.FigureWorkers(start=True) as pool:  # the process is gone: everything drawn here
+        os.kill(pool.pid, signal.SIGKILL)
+        files = plots.save_figures(sw, None, tmp_path / "c", pool=pool)
+    assert sorted(figures_not_drawn[-len(files.paths):]) == sorted(files.paths.values())
+    with plots.FigureWorkers(start=False) as pool:  # none started: drawn here
+        assert not pool.running and pool.pid is None
+        plots.save_figures(sw, None, tmp_path / "d", pool=pool)
+    assert len({p for p in figures_not_drawn if p.parent == tmp_path / "d"}) == 8
+
+
+@needs_fork
+def test_warnings_of_the_figure_process_are_raised_here(tmp_path, monkeypatch, figures_not_drawn):
+    import warnings
+
+    def warning_figure(ds):
+        warnings.warn("the optimum is at the end of the grid", UserWarning)
+        return plots.figure_metabolic_energy(ds)
+
+    monkeypatch.setattr(plots, "FIGURES", (plots.FigureSpec("fig99_test", "-", "caption", "sweep", warning_figure),))
+    with plots.FigureWorkers(start=True) as pool, pytest.warns(UserWarning, match="at the end of the grid"):
+        files = plots.save_figures(synthetic_sweep(), None, tmp_path, pool=pool)
+    assert list(files.paths) == ["fig99_test"] and figures_not_drawn == []  # drawn by the process
+
+
+@needs_fork
+def test_leaving_stops_a_figure_process_that_is_still_drawing(tmp_path, monkeypatch):
+    """An interrupted run does not wait for its figures: leaving the context while a batch is
+    being drawn ends the process at once (SIGTERM) and reaps it."""
+    import os
+    import time
+
+    def slow_figure(ds):
+        time.sleep(60.0)
+
+    monkeypatch.setattr(plots, "FIGURES", (plots.FigureSpec("fig99_slow", "-", "caption", "sweep", slow_figure),))
+    t0 = time.perf_counter()
+    with plots.FigureWorkers(start=True) as pool:
+        pid = pool.pid
+        pool.start(synthetic_sweep(), None, tmp_path)
+    assert time.perf_counter() - t0 < 30.0
+    with pytest.raises(ChildProcessError):  # reaped: no such child any more
+        os.waitpid(pid, os.WNOHANG)

@@ -256,6 +256,11 @@ class FigureWorkers:
         """The figure process is running."""
         return self._server is not None and self._server.alive
 
+    @property
+    def pid(self) -> int | None:
+        """The process id of the figure process (None when none was started or it was closed)."""
+        return None if self._server is None else self._server.pid
+
     def start(self, sweep: "xr.Dataset | None", timeseries: "xr.Dataset | None", directory: str | Path,
               *, dpi: int = 110) -> None:
         """Start drawing ``directory/<stem>.png`` of every figure whose Dataset is given (not

@@ -189,7 +189,7 @@ class Study:
         """
         folder = self.folder if folder is None else Path(folder)
         with StagedFolder(folder, overwrite) as tmp:
-            self.write(tmp, progress=progress, figures=figures)
+            self.write(tmp, progress=progress, **({} if figures is None else {"figures": figures}))
         return folder
 
     @classmethod
