@@ -25,7 +25,7 @@ in the same run. Extra arguments go to ``exotendon run`` (e.g. ``--stiffness 0:1
 
 Usage::
 
-    python benchmarks/bench_run.py [--repeat N] [-- extra exotendon run options]
+    python benchmarks/bench_run.py [--repeat N] [--figure-process auto|on|off] [-- extra exotendon run options]
 """
 
 from __future__ import annotations
@@ -42,6 +42,7 @@ import time
 from pathlib import Path
 
 TARGET_S = 5.0  # cold `exotendon run` on 2 cores (issue 13)
+CALIBRATION_TARGET_S = 1.5  # the default calibration (issue 13, item 3)
 PASS, IMPORT, IMPORT_GAIT = "python -c pass", "python -c 'import exotendon'", "python -c 'import exotendon.gait'"
 CLI = "cold exotendon run (command line)"
 API, REST = "cold run through the API, whole process", "  start-up and exit (process - stages)"
@@ -52,7 +53,7 @@ STAGES = ("import", "read", "calibrate", "sweep", "summary", "write", "figures",
 # ----------------------------------------------------------------------------- in the child processes
 
 
-def _child_stages(out: str, extra: list[str]) -> None:
+def _child_stages(out: str, extra: list[str], mode: str = "auto") -> None:
     """The study of ``exotendon run [extra]`` through the API, timed stage by stage (JSON on stdout)."""
     t = {"start": time.perf_counter()}
     c = {"start": _cpu()}
@@ -68,7 +69,8 @@ def _child_stages(out: str, extra: list[str]) -> None:
 
     folder = Path(out)
     folder.mkdir(parents=True)
-    with _figure_workers(exotendon.study, settings) as figures:  # as `exotendon run` does
+    with _figure_workers(exotendon.study, settings, mode) as figures:  # as `exotendon run` does
+        process = bool(getattr(figures, "running", False))
         gait = load_data(settings)
         t["read"], c["read"] = time.perf_counter(), _cpu()
         from exotendon.calibration import calibrate
@@ -95,21 +97,31 @@ def _child_stages(out: str, extra: list[str]) -> None:
     (t["write"], c["write"]) = marks.get(("Drawing", 0.0), end)
     (t["figures"], c["figures"]) = marks.get(("Drawing", 1.0), end)
     (t["report"], c["report"]) = end
-    times, previous = {}, "start"
+    times, previous = {"figure process": process}, "start"
     for stage in STAGES:
         times[stage] = t[stage] - t[previous]
         times[f"{stage} cpu"] = c[stage] - c[previous]
         previous = stage
-    print(json.dumps(times))
+    print(json.dumps(times), flush=True)
+    import gc
+
+    gc.freeze()  # as exotendon.cli.main does before the program exits
 
 
-def _figure_workers(study_module, settings):
+def _figure_workers(study_module, settings, mode: str):
     """``exotendon.study.figure_workers(settings)``, the figure process ``exotendon run`` starts
-    before it calibrates (a null context in a version without it)."""
+    before it calibrates (``mode`` "auto"; "on"/"off": started or not whatever the load; a null
+    context in a version without it)."""
     import contextlib
 
     start = getattr(study_module, "figure_workers", None)
-    return contextlib.nullcontext() if start is None else start(settings)
+    if start is None or mode == "off":
+        return contextlib.nullcontext()
+    if mode == "on":
+        from exotendon.plots import FigureWorkers
+
+        return FigureWorkers(start=True)
+    return start(settings)
 
 
 def _cpu() -> float:
@@ -202,12 +214,15 @@ def _stats(values: list[float]) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3, help="number of interleaved repetitions (default 3)")
+    parser.add_argument("--figure-process", choices=("auto", "on", "off"), default="auto",
+                        help="the figure process of the staged run: started as `exotendon run` does, "
+                             "i.e. unless the cores are busy (auto, default), always (on) or never (off)")
     parser.add_argument("--child-stages", metavar="OUT", help=argparse.SUPPRESS)
     parser.add_argument("--child-figures", nargs=2, metavar=("RESULTS", "MODE"), help=argparse.SUPPRESS)
     parser.add_argument("extra", nargs="*", help="options passed to exotendon run")
     args = parser.parse_args(argv)
     if args.child_stages:
-        _child_stages(args.child_stages, args.extra)
+        _child_stages(args.child_stages, args.extra, args.figure_process)
         return 0
     if args.child_figures:
         _child_figures(*args.child_figures)
@@ -216,6 +231,7 @@ def main(argv: list[str] | None = None) -> int:
     py, me = sys.executable, str(Path(__file__).resolve())
     rows: dict[str, list[float]] = {}
     cpu: dict[str, list[float]] = {}
+    processes = 0
     print("load average (1, 5, 15 min) at start:", " ".join(f"{x:.2f}" for x in os.getloadavg()),
           f"on {os.cpu_count()} cores")
     for k in range(args.repeat):
@@ -225,8 +241,10 @@ def main(argv: list[str] | None = None) -> int:
             rows.setdefault(IMPORT_GAIT, []).append(_timed([py, "-c", "import exotendon.gait"])[0])
             cli = [py, "-m", "exotendon", "run", "--out", f"{tmp}/cli", "--quiet", *args.extra]
             rows.setdefault(CLI, []).append(_timed(cli, cpu, CLI)[0])
-            wall, out = _timed([py, me, "--child-stages", f"{tmp}/api", "--", *args.extra], cpu, API)
+            wall, out = _timed([py, me, "--child-stages", f"{tmp}/api", "--figure-process", args.figure_process,
+                                "--", *args.extra], cpu, API)
             stages = json.loads(out.splitlines()[-1])
+            processes += bool(stages.get("figure process"))
             rows.setdefault(API, []).append(wall)
             rows.setdefault(REST, []).append(wall - sum(stages[s] for s in STAGES))
             cpu.setdefault(REST, []).append(cpu[API][-1] - sum(stages[f"{s} cpu"] for s in STAGES))
@@ -241,7 +259,8 @@ def main(argv: list[str] | None = None) -> int:
                 cpu.setdefault(label, []).append(seconds["figures cpu"])
         print(f"repetition {k + 1}/{args.repeat} done; load average {os.getloadavg()[0]:.2f}", flush=True)
 
-    print(f"\ncold exotendon run {' '.join(args.extra) or '(defaults)'}: {args.repeat} interleaved repetitions")
+    print(f"\ncold exotendon run {' '.join(args.extra) or '(defaults)'}: {args.repeat} interleaved repetitions; "
+          f"the staged run's figure process ({args.figure_process}) started in {processes} of them")
     width = max(map(len, rows))
     print(f"{'':{width}s}  {'wall':^30s}  {'CPU (process + its children)':^30s}")
     for label, values in rows.items():
@@ -252,6 +271,9 @@ def main(argv: list[str] | None = None) -> int:
     ref_cpu, now_cpu = statistics.median(cpu[FIG_REF]), statistics.median(cpu[FIG_NOW])
     print("\nratios (medians, measured in this run):")
     print(f"  cold run / {TARGET_S:g} s target:                 {med[CLI] / TARGET_S:.2f}")
+    projected = med[CLI] - med["  stage calibrate"] + CALIBRATION_TARGET_S
+    print(f"  cold run with the calibration at its {CALIBRATION_TARGET_S:g} s target (projected: run - calibrate stage "
+          f"+ {CALIBRATION_TARGET_S:g} s): {projected:.2f} s = {projected / TARGET_S:.2f} x target")
     print(f"  import exotendon, beyond python -c pass:      {imp - pass_s:+.3f} s ({imp / pass_s:.2f} x python -c pass)")
     print(f"  import exotendon.gait, beyond python -c pass: {imp_gait - pass_s:+.3f} s ({imp_gait / pass_s:.2f} x)")
     print(f"  figures now / reference layout, wall:         {now / ref:.2f} ({ref:.2f} s -> {now:.2f} s)")

@@ -578,6 +578,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         if text not in seen:
             seen.add(text)
             print(text, file=sys.stderr)
+    if argv is None:  # the program itself, which exits now: the garbage collections of its exit
+        import gc  # leave the objects alive now alone (0.2 s of a run; their memory goes with the process)
+
+        gc.freeze()
     return int(rv) if isinstance(rv, int) else EXIT_OK
 
 

@@ -495,18 +495,30 @@ def test_warnings_of_the_figure_process_are_raised_here(tmp_path, monkeypatch, f
 @needs_fork
 def test_leaving_stops_a_figure_process_that_is_still_drawing(tmp_path, monkeypatch):
     """An interrupted run does not wait for its figures: leaving the context while a batch is
-    being drawn ends the process at once (SIGTERM) and reaps it."""
+    being drawn (by the figure process and a worker it forked) ends both at once and reaps them."""
     import os
     import time
 
+    from exotendon.plots import _workers
+
     def slow_figure(ds):
+        (tmp_path / f"{os.getpid()}.pid").write_text("")
         time.sleep(60.0)
 
-    monkeypatch.setattr(plots, "FIGURES", (plots.FigureSpec("fig99_slow", "-", "caption", "sweep", slow_figure),))
+    slow = plots.FigureSpec("fig98_slow", "-", "caption", "sweep", slow_figure)
+    monkeypatch.setattr(plots, "FIGURES", (slow, plots.FigureSpec("fig99_slow", "-", "caption", "sweep", slow_figure)))
+    monkeypatch.setattr(_workers, "default_workers", lambda n_jobs: 2)
     t0 = time.perf_counter()
     with plots.FigureWorkers(start=True) as pool:
-        pid = pool.pid
-        pool.start(synthetic_sweep(), None, tmp_path)
-    assert time.perf_counter() - t0 < 30.0
+        server = pool.pid
+        pool.start(synthetic_sweep(), None, tmp_path / "figures")
+        while len(list(tmp_path.glob("*.pid"))) < 2 and time.perf_counter() - t0 < 30.0:
+            time.sleep(0.05)
+        drawing = sorted(int(p.stem) for p in tmp_path.glob("*.pid"))
+    assert time.perf_counter() - t0 < 40.0
+    assert len(drawing) == 2 and server in drawing  # the process and its worker were drawing
     with pytest.raises(ChildProcessError):  # reaped: no such child any more
-        os.waitpid(pid, os.WNOHANG)
+        os.waitpid(server, os.WNOHANG)
+    for pid in drawing:
+        with pytest.raises(ProcessLookupError):  # the worker too is gone (reaped by the process)
+            os.kill(pid, 0)

@@ -23,8 +23,10 @@ Examples
 
 from __future__ import annotations
 
+import gc
 import multiprocessing
 import os
+import signal
 import sys
 import warnings
 from typing import Any, Callable, Optional, Sequence
@@ -100,11 +102,15 @@ def draw_all(jobs: Sequence[Callable[[], None]], *, workers: int) -> None:
             if pid == 0:  # the worker: draw, then leave without running the caller's exit code
                 code = 1
                 try:
+                    _CHILDREN.clear()
+                    if signal.getsignal(signal.SIGTERM) is _exit_with_workers:  # that of a Server
+                        signal.signal(signal.SIGTERM, signal.SIG_DFL)
                     take_jobs()
                     code = 0
                 finally:
                     os._exit(code)
             children.append(pid)
+            _CHILDREN.append(pid)
     try:
         take_jobs()
     except Exception:  # drawn again below, serially, where it raises as usual
@@ -118,14 +124,29 @@ def draw_all(jobs: Sequence[Callable[[], None]], *, workers: int) -> None:
                 os.waitpid(pid, 0)
             except ChildProcessError:
                 pass
+            if pid in _CHILDREN:
+                _CHILDREN.remove(pid)
     for k, job in enumerate(jobs):
         if not done[k]:
             job()
 
 
-def _stop(children: list[int]) -> None:
-    import signal
+#: The workers draw_all has forked and not reaped yet (for a Server's SIGTERM handler).
+_CHILDREN: list[int] = []
 
+
+def _exit_with_workers(signum: int, frame: Any) -> None:
+    """SIGTERM in a :class:`Server`: stop its workers, reap them, leave."""
+    _stop(list(_CHILDREN))
+    for pid in list(_CHILDREN):
+        try:
+            os.waitpid(pid, 0)
+        except ChildProcessError:
+            pass
+    os._exit(1)
+
+
+def _stop(children: list[int]) -> None:
     for pid in children:
         try:
             os.kill(pid, signal.SIGTERM)
@@ -145,9 +166,12 @@ class Server:
     or raises :class:`ServerFailed` when ``run`` raised or the process is gone (the caller
     then does the work itself, where an error surfaces as usual). ``close()`` stops the
     process: at once when it is idle, by SIGTERM when a batch is still running (an
-    interrupted run does not wait for its figures). The process never runs this one's exit code
-    (``os._exit``), ignores SIGINT (the caller, which gets it too, closes it) and takes nothing
-    from this one but what a fork copies.
+    interrupted run does not wait for its figures; the process then stops and reaps the workers
+    it forked before it leaves). The process never runs this one's exit code (``os._exit``),
+    ignores SIGINT (the caller, which gets it too, closes it) and takes nothing from this one
+    but what a fork copies. The objects alive at the fork are frozen for the garbage collector
+    (``gc.freeze``) until :meth:`close`, so that its collections do not copy the pages the two
+    processes share.
 
     Parameters
     ----------
@@ -169,6 +193,11 @@ class Server:
                 stream.flush()
             except (AttributeError, OSError, ValueError):
                 pass
+        # The objects alive now go to the garbage collector's permanent generation until close():
+        # its collections then leave them alone, here and in the child, instead of writing to
+        # every page of the two processes' shared memory (each write copies the page).
+        self._froze = gc.get_freeze_count() == 0
+        gc.freeze()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DeprecationWarning)  # Python ≥ 3.12 on fork with threads
             pid = os.fork()
@@ -228,6 +257,8 @@ class Server:
                 os.waitpid(pid, 0)
             except ChildProcessError:
                 pass
+            if self._froze:
+                gc.unfreeze()
 
 
 class ServerFailed(RuntimeError):
@@ -236,15 +267,14 @@ class ServerFailed(RuntimeError):
 
 def _serve(conn: Any, prepare: Callable[[], None], run: Callable[[Any], Any]) -> None:
     """The body of a :class:`Server` process: prepare, then run batches until told to stop."""
-    import signal
     import traceback
 
     code = 1
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
-        for name in ("SIGTERM", "SIGHUP"):
-            if hasattr(signal, name):
-                signal.signal(getattr(signal, name), signal.SIG_DFL)
+        signal.signal(signal.SIGTERM, _exit_with_workers)
+        if hasattr(signal, "SIGHUP"):
+            signal.signal(signal.SIGHUP, signal.SIG_DFL)
         try:
             prepare()
         except Exception:  # a failing batch reports its own error
