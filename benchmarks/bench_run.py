@@ -271,9 +271,9 @@ def main(argv: list[str] | None = None) -> int:
     ref_cpu, now_cpu = statistics.median(cpu[FIG_REF]), statistics.median(cpu[FIG_NOW])
     print("\nratios (medians, measured in this run):")
     print(f"  cold run / {TARGET_S:g} s target:                 {med[CLI] / TARGET_S:.2f}")
-    projected = med[CLI] - med["  stage calibrate"] + CALIBRATION_TARGET_S
-    print(f"  cold run with the calibration at its {CALIBRATION_TARGET_S:g} s target (projected: run - calibrate stage "
-          f"+ {CALIBRATION_TARGET_S:g} s): {projected:.2f} s = {projected / TARGET_S:.2f} x target")
+    projected = statistics.median(w - c + CALIBRATION_TARGET_S for w, c in zip(rows[API], rows["  stage calibrate"]))
+    print(f"  staged run with the calibration at its {CALIBRATION_TARGET_S:g} s target (projected: whole process "
+          f"- calibrate stage + {CALIBRATION_TARGET_S:g} s): {projected:.2f} s = {projected / TARGET_S:.2f} x target")
     print(f"  import exotendon, beyond python -c pass:      {imp - pass_s:+.3f} s ({imp / pass_s:.2f} x python -c pass)")
     print(f"  import exotendon.gait, beyond python -c pass: {imp_gait - pass_s:+.3f} s ({imp_gait / pass_s:.2f} x)")
     print(f"  figures now / reference layout, wall:         {now / ref:.2f} ({ref:.2f} s -> {now:.2f} s)")

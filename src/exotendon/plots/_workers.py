@@ -208,6 +208,8 @@ class Server:
         self.pid: Optional[int] = pid
         self._conn = here
         self._pending = 0
+        self._sending: Any = None  # the thread handing over the last batch
+        self._send_error: Optional[BaseException] = None
 
     @property
     def alive(self) -> bool:
@@ -215,20 +217,40 @@ class Server:
         return self.pid is not None and not self._conn.closed
 
     def send(self, batch: Any) -> None:
-        """Hand ``batch`` to the process (raises :class:`ServerFailed` if it is gone)."""
-        if not self.alive:
+        """Hand ``batch`` to the process; returns at once (the bytes go through the pipe from a
+        thread, which waits while the process is still busy with an earlier batch). Raises
+        :class:`ServerFailed` if the process is gone."""
+        import threading
+        from multiprocessing.reduction import ForkingPickler
+
+        if not self.alive or self._send_error is not None:
             raise ServerFailed("the figure process is not running")
-        try:
-            self._conn.send(batch)
-        except (OSError, EOFError, ValueError) as exc:
-            self.close()
-            raise ServerFailed(f"the figure process is gone ({exc})") from None
+        data = bytes(ForkingPickler.dumps(batch))
+        previous = self._sending
+
+        def hand_over() -> None:
+            if previous is not None:
+                previous.join()
+            try:
+                if self._send_error is None:
+                    self._conn.send_bytes(data)
+            except (OSError, ValueError) as exc:
+                self._send_error = exc
+
+        self._sending = threading.Thread(target=hand_over, name="exotendon-figure-batch", daemon=True)
+        self._sending.start()
         self._pending += 1
 
     def receive(self) -> Any:
         """What ``run`` returned for the oldest batch sent (waits for it)."""
         if self._pending <= 0 or not self.alive:
             raise ServerFailed("no batch is running in the figure process")
+        if self._sending is not None:
+            self._sending.join()
+        if self._send_error is not None:
+            error = self._send_error
+            self.close()
+            raise ServerFailed(f"the figure process is gone ({error})")
         try:
             status, value = self._conn.recv()
         except (OSError, EOFError, ValueError) as exc:
@@ -248,15 +270,17 @@ class Server:
             if self._pending > 0:
                 _stop([pid])
             else:
-                self._conn.send(None)
+                self._conn.send(None)  # (every batch was answered: none is being handed over)
         except (OSError, ValueError):
             _stop([pid])
         finally:
-            self._conn.close()
             try:
                 os.waitpid(pid, 0)
             except ChildProcessError:
                 pass
+            if self._sending is not None:  # fails now if it was still handing a batch over
+                self._sending.join()
+            self._conn.close()
             if self._froze:
                 gc.unfreeze()
 
