@@ -15,8 +15,10 @@ in memory):
   timed in that stage. The CPU time of the figure process (its start-up, which overlaps the
   calibration, and its drawing) counts in **figures**, where it is reaped;
 - the figures alone (``plots.save_figures`` of the results.nc just written, matplotlib imported
-  cold) twice: as drawn now, and with the reference layout of the previous implementation
-  (matplotlib's constrained layout, one figure after the other).
+  cold) three times: as drawn now, with the reference layout of the previous implementation
+  (matplotlib's constrained layout, one figure after the other), and by a figure process
+  (``plots.FigureWorkers``) started 1.5 s before, as a run starts it before it calibrates (its
+  wall time is the wait for the figures; its CPU time includes the process's start-up).
 
 It prints min and median over the repetitions of every line, and the ratios: the cold run
 against the 5 s target, ``import exotendon`` against ``python -c pass``, and the figures now
@@ -47,6 +49,8 @@ PASS, IMPORT, IMPORT_GAIT = "python -c pass", "python -c 'import exotendon'", "p
 CLI = "cold exotendon run (command line)"
 API, REST = "cold run through the API, whole process", "  start-up and exit (process - stages)"
 FIG_NOW, FIG_REF = "figures alone, now", "figures alone, reference (constrained layout, serial)"
+FIG_WARM = "figures alone, by a figure process started 1.5 s before"
+WARM_S = 1.5  # how long before the figures the process is started (the calibration's target time)
 STAGES = ("import", "read", "calibrate", "sweep", "summary", "write", "figures", "report")
 
 
@@ -104,14 +108,16 @@ def _child_stages(out: str, extra: list[str], mode: str = "auto") -> None:
         previous = stage
     print(json.dumps(times), flush=True)
     import gc
+    import inspect
 
-    gc.freeze()  # as exotendon.cli.main does before the program exits
+    if "gc.freeze()" in inspect.getsource(exotendon.cli.main):  # as the command line does before it exits
+        gc.freeze()
 
 
 def _figure_workers(study_module, settings, mode: str):
     """``exotendon.study.figure_workers(settings)``, the figure process ``exotendon run`` starts
-    before it calibrates (``mode`` "auto"; "on"/"off": started or not whatever the load; a null
-    context in a version without it)."""
+    before it calibrates (``mode`` "auto"; "on"/"off": started or not, whatever that would do; a
+    null context in a version without it)."""
     import contextlib
 
     start = getattr(study_module, "figure_workers", None)
@@ -179,10 +185,21 @@ def _child_figures(results: str, mode: str) -> None:
         _reference_layout()
         if "workers" in inspect.signature(plots.save_figures).parameters:
             kwargs["workers"] = 1
+    c_start = _cpu()
+    if mode == "process":  # started, then left to get ready while a run would calibrate
+        if not hasattr(plots, "FigureWorkers"):  # a version without it
+            print(json.dumps({}))
+            return
+        kwargs["pool"] = plots.FigureWorkers(start=True)
+        time.sleep(WARM_S)
     with tempfile.TemporaryDirectory(prefix="exotendon-bench-fig-") as tmp:
         t0, c0 = time.perf_counter(), _cpu()
         plots.save_figures(sweep, timeseries, Path(tmp) / "figures", **kwargs)
-        print(json.dumps({"figures": time.perf_counter() - t0, "figures cpu": _cpu() - c0}))
+        t1 = time.perf_counter()
+        if "pool" in kwargs:  # its CPU time, start-up included, counts once it is reaped
+            kwargs["pool"].close()
+            c0 = c_start
+        print(json.dumps({"figures": t1 - t0, "figures cpu": _cpu() - c0}))
 
 
 # ----------------------------------------------------------------------------- the parent
@@ -215,8 +232,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3, help="number of interleaved repetitions (default 3)")
     parser.add_argument("--figure-process", choices=("auto", "on", "off"), default="auto",
-                        help="the figure process of the staged run: started as `exotendon run` does, "
-                             "i.e. unless the cores are busy (auto, default), always (on) or never (off)")
+                        help="the figure process of the staged run: started as `exotendon run` does "
+                             "(auto, default), always (on) or never (off)")
     parser.add_argument("--child-stages", metavar="OUT", help=argparse.SUPPRESS)
     parser.add_argument("--child-figures", nargs=2, metavar=("RESULTS", "MODE"), help=argparse.SUPPRESS)
     parser.add_argument("extra", nargs="*", help="options passed to exotendon run")
@@ -232,6 +249,7 @@ def main(argv: list[str] | None = None) -> int:
     rows: dict[str, list[float]] = {}
     cpu: dict[str, list[float]] = {}
     processes = 0
+    forks = sys.platform.startswith("linux")  # the figure process is forked
     print("load average (1, 5, 15 min) at start:", " ".join(f"{x:.2f}" for x in os.getloadavg()),
           f"on {os.cpu_count()} cores")
     for k in range(args.repeat):
@@ -251,9 +269,12 @@ def main(argv: list[str] | None = None) -> int:
             for stage in STAGES:
                 rows.setdefault(f"  stage {stage}", []).append(stages[stage])
                 cpu.setdefault(f"  stage {stage}", []).append(stages[f"{stage} cpu"])
-            for mode in ("reference", "current"):
+            for mode, label in (("reference", FIG_REF), ("current", FIG_NOW), ("process", FIG_WARM)):
+                if mode == "process" and not forks:
+                    continue
                 out = _timed([py, me, "--child-figures", f"{tmp}/api", mode])[1]
-                label = FIG_NOW if mode == "current" else FIG_REF
+                if not json.loads(out.splitlines()[-1]):
+                    continue
                 seconds = json.loads(out.splitlines()[-1])
                 rows.setdefault(label, []).append(seconds["figures"])
                 cpu.setdefault(label, []).append(seconds["figures cpu"])
@@ -278,6 +299,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  import exotendon.gait, beyond python -c pass: {imp_gait - pass_s:+.3f} s ({imp_gait / pass_s:.2f} x)")
     print(f"  figures now / reference layout, wall:         {now / ref:.2f} ({ref:.2f} s -> {now:.2f} s)")
     print(f"  figures now / reference layout, CPU:          {now_cpu / ref_cpu:.2f} ({ref_cpu:.2f} s -> {now_cpu:.2f} s)")
+    if FIG_WARM in med:
+        warm = med[FIG_WARM]
+        print(f"  figures by a started process / now, wall:     {warm / now:.2f} ({now:.2f} s -> {warm:.2f} s; "
+              f"its CPU, start-up included: {statistics.median(cpu[FIG_WARM]):.2f} s)")
     print("load average (1, 5, 15 min) at end:", " ".join(f"{x:.2f}" for x in os.getloadavg()))
     return 0
 

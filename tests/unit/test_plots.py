@@ -456,7 +456,11 @@ def test_figure_process_started_before_the_data_draws_the_pixels_of_a_serial_dra
 
 
 @needs_fork
-def test_figures_the_process_did_not_write_are_drawn_here_and_their_error_raised_here(tmp_path, figures_not_drawn):
+def test_figures_the_process_did_not_write_are_drawn_here_and_their_error_raised_here(tmp_path, monkeypatch,
+                                                                                      figures_not_drawn):
+    from exotendon.plots import _workers
+
+    monkeypatch.setattr(_workers, "default_workers", lambda n_jobs: 1)  # no more forks: figures_not_drawn sees all
     sw = synthetic_sweep()
     with plots.FigureWorkers(start=True) as pool:  # an error in the figure process: drawn again here
         with pytest.raises(KeyError, match="mdc"):

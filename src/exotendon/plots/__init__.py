@@ -216,9 +216,11 @@ class FigureWorkers:
     (writes results.nc, the report); :func:`save_figures` with ``pool=`` waits for them and
     draws here whatever was not written (an error in the figure process, or no process), so
     that the files and the errors are those of drawing here. Warnings raised while drawing
-    are raised again here. Where the platform does not fork, or when the cores are busy
-    (:func:`~exotendon.plots._workers.default_workers` would draw here), no process is
-    started and everything is drawn here.
+    are raised again here. The process is started by default wherever it can be forked and
+    this process may use more than one core, busy or not: the figures then take the same CPU
+    time as drawn here (the matplotlib import and the drawing move to the process; measured by
+    benchmarks/bench_run.py), and only the workers it forks follow the cores' load. The
+    Datasets given must not change afterwards: the figures are those of the Datasets as given.
 
     Use it as a context manager (or call :meth:`close`): leaving stops the process, at once
     when a batch is still being drawn (an interrupted run does not wait for its figures).
@@ -226,7 +228,7 @@ class FigureWorkers:
     Parameters
     ----------
     start : bool, optional
-        Start the process (default: when more than one process would draw the figures).
+        Start the process (default: where it can be forked and more than one core is usable).
 
     Examples
     --------
@@ -236,10 +238,10 @@ class FigureWorkers:
     """
 
     def __init__(self, *, start: bool | None = None) -> None:
-        from ._workers import Server, default_workers
+        from ._workers import Server, can_fork, usable_cores
 
         if start is None:
-            start = default_workers(len(FIGURES)) > 1
+            start = can_fork() and usable_cores() > 1
         self._server = None
         if start:
             try:

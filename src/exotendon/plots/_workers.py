@@ -31,7 +31,7 @@ import sys
 import warnings
 from typing import Any, Callable, Optional, Sequence
 
-__all__ = ["default_workers", "draw_all", "Server"]
+__all__ = ["default_workers", "usable_cores", "can_fork", "draw_all", "Server", "ServerFailed"]
 
 
 def default_workers(n_jobs: int) -> int:
@@ -47,9 +47,25 @@ def default_workers(n_jobs: int) -> int:
     """
     if not _can_fork():
         return 1
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    cores = usable_cores()
     idle = cores - os.getloadavg()[0]
     return max(1, min(cores, n_jobs // 2, 1 + int(idle + 0.5)))
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity).
+
+    Examples
+    --------
+    >>> usable_cores() >= 1
+    True
+    """
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def can_fork() -> bool:
+    """Worker processes can be forked here: Linux, and not from a daemonic process."""
+    return _can_fork()
 
 
 def _can_fork() -> bool:

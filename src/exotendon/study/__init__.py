@@ -216,7 +216,7 @@ def _prefixed(progress: Optional[Progress], prefix: str) -> dict[str, Any]:
 def figure_workers(settings: "StudySettings | None" = None) -> "contextlib.AbstractContextManager":
     """The figure process of a run, to enter at its beginning: it gets matplotlib ready while
     the study computes, then draws the figures while :meth:`Study.write` writes the other
-    files (:class:`exotendon.plots.FigureWorkers`, started only where it can help: see there).
+    files (:class:`exotendon.plots.FigureWorkers`, started where it can be forked: see there).
 
     Returns
     -------
