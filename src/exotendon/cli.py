@@ -579,7 +579,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             seen.add(text)
             print(text, file=sys.stderr)
     if argv is None:  # the program itself, which exits now: the garbage collections of its exit
-        import gc  # leave the objects alive now alone (0.2 s of a run; their memory goes with the process)
+        import gc  # leave the objects alive now alone (~0.5 s CPU after a run; the memory goes with the process)
 
         gc.freeze()
     return int(rv) if isinstance(rv, int) else EXIT_OK
