@@ -526,3 +526,23 @@ def test_leaving_stops_a_figure_process_that_is_still_drawing(tmp_path, monkeypa
     for pid in drawing:
         with pytest.raises(ProcessLookupError):  # the worker too is gone (reaped by the process)
             os.kill(pid, 0)
+
+
+def test_a_figure_process_that_cannot_be_forked_leaves_the_drawing_here(tmp_path, monkeypatch, figures_not_drawn):
+    """fork fails (no process left, EAGAIN): no figure process, the garbage collector is not left
+    frozen, and save_figures draws everything here."""
+    import gc
+    import os
+
+    from exotendon.plots import _workers
+
+    def no_fork():
+        raise OSError(11, "Resource temporarily unavailable")
+
+    monkeypatch.setattr(_workers, "default_workers", lambda n_jobs: 1)
+    monkeypatch.setattr(os, "fork", no_fork)
+    frozen = gc.get_freeze_count()
+    with plots.FigureWorkers(start=True) as pool:
+        assert not pool.running and gc.get_freeze_count() == frozen
+        files = plots.save_figures(synthetic_sweep(), None, tmp_path, pool=pool)
+    assert sorted(figures_not_drawn) == sorted(files.paths.values())

@@ -214,9 +214,16 @@ class Server:
         # every page of the two processes' shared memory (each write copies the page).
         self._froze = gc.get_freeze_count() == 0
         gc.freeze()
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", DeprecationWarning)  # Python ≥ 3.12 on fork with threads
-            pid = os.fork()
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", DeprecationWarning)  # Python ≥ 3.12 on fork with threads
+                pid = os.fork()
+        except OSError:
+            if self._froze:
+                gc.unfreeze()
+            here.close()
+            there.close()
+            raise
         if pid == 0:  # the server: never returns
             here.close()
             _serve(there, prepare, run)
