@@ -222,9 +222,9 @@ WHY_PAPER: dict[int, tuple[tuple[str, str], str]] = {
         "≈ 400 N·m/rad, then jagged, see 10; SO: min Σa² recruits both)"),
     9: (("partly", "no"), "the flexors keep their passive moment: seed unloads only the active part (both "
         "fall to a floor well above 0); in SO they are at a = 0 from J = 0 and do not change"),
-    10: (("partly", "yes"), "seed: the hamstrings' moment rises to ≈ 400 N·m/rad, then jags (drops of up to 17 % "
+    10: (("partly", "yes"), "seed: the hamstrings' moment rises to ≈ 400 N·m/rad, then jags (drops of up to 19 % "
          "from one grid stiffness to the next): the seed iteration's conservative a = 1 force depends on its "
-         "path (\"Mode seed\"); at 1000 N·m/rad the hamstrings' activation is at most 0.87 at the samples with a "
+         "path (\"Mode seed\"); at 1000 N·m/rad the hamstrings' activation is at most 0.80 at the samples with a "
          "shortfall. SO: both rise"),
     11: (("yes", "no"), "seed unloads the iliopsoas to its passive force; in SO it is passive from J = 0"),
     12: (("yes", "no"), "as 11, for the rectus femoris"),
