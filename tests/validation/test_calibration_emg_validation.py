@@ -50,8 +50,9 @@ def _assert_unit_interval(cal):
 
 
 @pytest.fixture(scope="module")
-def rajagopal(shared_data):
-    return calibrate(read_gait(shared_data / "rajagopal2016_walk"))
+def rajagopal(rajagopal2016_calibration):
+    # root conftest.py: calibrate(read_gait(shared_data / "rajagopal2016_walk")), once per session
+    return rajagopal2016_calibration
 
 
 def test_default_cycle_meets_the_joint_and_muscle_targets(default_calibration):
