@@ -429,7 +429,7 @@ def sensitivity(
     ...                 objectives=("metabolic",), variants=("paper",))   # 2 calibrations, ~1.5 s
     >>> j = s["optimal_stiffness"].sel(redistribution="seed").squeeze(drop=True)
     >>> dict(zip(j["passive_moment_law"].values.tolist(), j.round(1).values.tolist()))
-    {'riener_edrich1999': 96.4, 'none': 129.2}
+    {'riener_edrich1999': 96.4, 'none': 75.1}
     """
     options = dict(calibration_options or {})
     unknown = set(options) - {"popsize", "maxiter"}

@@ -187,14 +187,24 @@ def test_opensim_balances_the_measured_hip_moment(calibration, theirs):
 def test_opensim_fails_only_where_muscles_saturate(ours, theirs):
     """OpenSim's IPOPT logs "could not find a solution" (against its 0.1 N·m reserve) only at
     samples where our QP puts at least two muscles on an activation bound (the edge of the
-    reachable set, where our shortfall is or starts), and nowhere at J = 0 (issue 11: on the
+    reachable set, where our shortfall is or starts); at J = 0 only where its answer is ours (issue 11: on the
     issue-11 calibration of the subject anatomy it logs 19 samples at J = 200 and 27 at J = 600,
     against 15 and 25 that our QP flags unreachable)."""
     failed = theirs["optimizer_failed"].values
     a = ours["activation"].values  # (stiffness, muscle, cycle)
     on_bound = np.sum((a <= 1e-6) | (a >= 1.0 - 1e-6), axis=1)
     assert np.all(on_bound[failed] >= 2)
-    assert not failed[list(STIFFNESS).index(0.0)].any()
+    # At J = 0 every sample is reachable (our QP: feasible everywhere). Since issue 13's
+    # optimizer, on the paper's model IPOPT logs "Restoration failed" at two late-stance samples
+    # (38, 40 % GC) where both flexors sit at a = 0, yet the point it returns is ours there
+    # (|Δa| 5e-8, reserve 6e-6 N·m): a log at a degenerate, bound-active solution, not a
+    # failure to balance. So at J = 0 a logged sample must still carry our answer.
+    j0 = list(STIFFNESS).index(0.0)
+    assert ours["feasible"].values[j0].all()
+    logged = failed[j0]
+    theirs_a = theirs["activation"].values[j0]
+    assert np.all(np.abs(theirs_a[:, logged] - a[j0][:, logged]) <= 1e-6)
+    assert np.all(np.abs(theirs["hip_reserve"].values[j0][logged]) <= RESERVE_TOLERANCE)
 
 
 def test_unreachable_hip_moment_is_the_same_in_both(ours, theirs):
