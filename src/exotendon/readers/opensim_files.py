@@ -34,7 +34,7 @@ from ._common import (
 from .plausibility import DIVIDED_BY_MASS, check_moment, check_stride_time
 from .settings import DataSettings, emg_map_dict
 
-__all__ = ["OpenSimFiles", "read_opensim", "read_emg_window", "read_emg_channels", "table_time", "table_columns",
+__all__ = ["OpenSimFiles", "read_opensim", "read_emg_channels", "table_time", "table_columns",
            "OPENSIM_EMG_MAP"]
 
 #: EMG channels used per muscle in OpenSim EMG files (rajagopal2016 naming). Hamstrings = mean of
@@ -103,19 +103,6 @@ def table_columns(table: Table, names: Sequence[str], what: str) -> np.ndarray:
     return cols
 
 
-def read_emg_window(
-    emg_path: str | Path,
-    t_start: float,
-    t_end: float,
-    emg_map: Mapping[str, str | Sequence[str]] | None,
-    n_samples: int,
-    label: str,
-) -> tuple[dict[str, np.ndarray], dict[str, str]]:
-    """EMG channels over one window on the grid: clipped at 0, scaled to peak 1 in the cycle."""
-    emg, source, _ = read_emg_channels(emg_path, t_start, t_end, emg_map, n_samples, label)
-    return emg, source
-
-
 def read_emg_channels(
     emg_path: str | Path,
     t_start: float,
@@ -124,7 +111,8 @@ def read_emg_channels(
     n_samples: int,
     label: str,
 ) -> tuple[dict[str, np.ndarray], dict[str, str], dict[str, np.ndarray]]:
-    """:func:`read_emg_window` and the file's other channels: ``(emg, emg_source, auxiliary)``.
+    """EMG channels over one window on the grid (clipped at 0, scaled to peak 1 in the cycle), and
+    the file's other channels: ``(emg, emg_source, auxiliary)``.
 
     ``auxiliary`` holds every column that is not mapped alone to a model muscle (vastus
     lateralis, gluteus medius, the hamstrings' parts …), over the same window, processed the
