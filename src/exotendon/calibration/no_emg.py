@@ -30,11 +30,14 @@ import xarray as xr
 from .. import geometry as geometry_module
 from .. import muscle as _muscle
 
-__all__ = ["SO_SOURCE", "so_activation", "so_test_activations", "has_emg"]
+__all__ = ["SO_SOURCE", "HYBRID_SOURCE", "so_activation", "so_test_activations", "hybrid_test_activations", "has_emg"]
 
 #: Label of the static-optimization test curves (``attrs["source"]``; never "measured").
 SO_SOURCE = ("static optimization on the starting model (min Σa², rigid tendon; Anderson & Pandy "
              "2001), no EMG; peak-normalized")
+#: Label of a hybrid curve: an unmeasured muscle's static-optimization curve next to measured EMG
+#: (``unmeasured_curves = "static_optimization"``, docs/calibration.md; the hybrid idea of CEINMS).
+HYBRID_SOURCE = "static optimization (hybrid): " + SO_SOURCE
 #: Bisection steps of the multiplier (2⁻⁶⁰ of the bracket: below float resolution).
 _BISECTION_STEPS = 60
 
@@ -107,3 +110,35 @@ def so_test_activations(gait, muscles, geometry, *, curves, pennation: str, mode
                "source": {m: SO_SOURCE for m in names}, "channels": {}, "normalize": "peak", "delay": 0.0,
                "delay_units": "s"},
     )
+
+
+def hybrid_test_activations(test: xr.DataArray, gait, muscles, geometry, *, curves, pennation: str,
+                            model_mass: float) -> xr.DataArray:
+    """``test`` with the curve of every muscle not measured (``measured`` False, e.g. the iliopsoas's
+    published pattern) replaced by its :func:`so_test_activations` curve; measured curves unchanged.
+
+    The ``source`` of a replaced muscle is :data:`HYBRID_SOURCE`; ``measured`` stays False.
+
+    Examples
+    --------
+    >>> from exotendon.gait import load_gait
+    >>> from exotendon.calibration import CalibrationSettings
+    >>> from exotendon.calibration.problem import resolve_model
+    >>> from exotendon.activation import test_activations
+    >>> from exotendon.curves import get_curve_set
+    >>> g = load_gait(); s, m, geo = resolve_model(g, CalibrationSettings())
+    >>> t = test_activations(g, muscles=m.names)
+    >>> h = hybrid_test_activations(t, g, m, geo, curves=get_curve_set(s.curves), pennation=s.pennation,
+    ...                             model_mass=s.model_mass)
+    >>> [k for k in m.names if not (h.sel(muscle=k) == t.sel(muscle=k)).all()]
+    ['iliopsoas']
+    """
+    unmeasured = ~np.asarray(test["measured"].values, dtype=bool)
+    if not unmeasured.any():
+        return test
+    so = so_test_activations(gait, muscles, geometry, curves=curves, pennation=pennation, model_mass=model_mass)
+    out = test.copy(data=np.where(unmeasured[:, None], so.values, test.values))
+    source = dict(test.attrs["source"])
+    source.update({m: HYBRID_SOURCE for m, u in zip(test["muscle"].values.tolist(), unmeasured) if u})
+    out.attrs = {**test.attrs, "source": source}
+    return out

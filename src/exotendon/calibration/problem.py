@@ -36,7 +36,7 @@ from ..errors import ExotendonError, ParameterError
 from ..anatomical_model import anatomical_model
 from ..geometry import HipGeometry, PathGeometry
 from .kernel import FixedInputs, delayed_activation, differential_evolution, forward_fixed, pattern_search
-from .no_emg import has_emg, so_test_activations
+from .no_emg import has_emg, hybrid_test_activations, so_test_activations
 from .objective import W_EFFORT, W_EMG, W_KNEE, W_REG, emg_disagreement, knee_share_error, regularization
 from .settings import (
     CALIBRATION_STAGES,
@@ -232,6 +232,9 @@ class Problem:
             )
         if has_emg(gait):
             test = test_activations(gait, emg_map=dict(settings.emg_map), muscles=muscles_h.names)
+            if settings.unmeasured_curves == "static_optimization":  # hybrid (docs/calibration.md)
+                test = hybrid_test_activations(test, gait, muscles_h, geometry, curves=curves,
+                                               pennation=settings.pennation, model_mass=settings.model_mass)
         else:  # no EMG: static optimization on the starting model (issue 11 item 3)
             test = so_test_activations(gait, muscles_h, geometry, curves=curves, pennation=settings.pennation,
                                        model_mass=settings.model_mass)

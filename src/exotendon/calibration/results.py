@@ -549,5 +549,6 @@ def calibration_timeseries(problem, settings, fwd, state, model, b, p_me) -> xr.
                "model_mass": settings.model_mass, "stride_time": float(problem.gait.stride_time),
                "provenance": str(getattr(problem.gait, "provenance", "")),
                "test_curves": settings.test_curves,
+               "unmeasured_curves": settings.unmeasured_curves,
                "emg_crosstalk": json.dumps(_crosstalk_flags(problem.crosstalk))},
     )

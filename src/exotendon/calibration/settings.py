@@ -35,7 +35,7 @@ from ..errors import ParameterError
 from ..muscle_table import default_muscle_table
 
 __all__ = [
-    "VARIANTS", "TEST_CURVES", "OBJECTIVES", "DEFAULT_OBJECTIVE", "TENDON_MODELS", "PENNATION_MODELS",
+    "VARIANTS", "TEST_CURVES", "UNMEASURED_CURVES", "OBJECTIVES", "DEFAULT_OBJECTIVE", "TENDON_MODELS", "PENNATION_MODELS",
     "MODEL_MASS_BOUNDS", "ANATOMIES", "PAPER_MODEL_MASS", "PAPER_BETA_BOUNDS_DEG", "FORCE_SCALE_BOUNDS", "BETA_MARGIN",
     "DELAY_BOUNDS", "GAIN_BOUNDS", "OFFSET_BOUNDS", "L0_RELATIVE_RANGE", "SUBJECT_L0_RELATIVE_RANGE", "STRENGTH_FACTOR_BOUNDS", "MAX_WALKING_FIBER_STRETCH", "STRETCH_PENALTY", "MIN_TENDON_SLACK_LENGTH",
     "ACTIVATION_TOLERANCE", "SEED_TIE_TOLERANCE", "STEP_I_GRID", "STEP_I_ZOOMS", "DE_POPSIZE",
@@ -52,6 +52,11 @@ VARIANTS: tuple[str, ...] = ("paper", "improved")
 #: ``"auto"`` (default): ``"emg"`` for the improved variant on a trial with measured EMG, else
 #: ``"raw"`` (the paper variant, and the static-optimization curves of a trial without EMG).
 TEST_CURVES: tuple[str, ...] = ("auto", "raw", "emg")
+#: Test curves of the muscles without measured EMG next to measured ones (docs/calibration.md,
+#: "Hybrid curves"): ``"pattern"`` (default) the published timing pattern (the iliopsoas);
+#: ``"static_optimization"`` the static optimization on the starting model (calibration.no_emg),
+#: the hybrid idea of CEINMS (measured muscles on EMG, the others from an optimization).
+UNMEASURED_CURVES: tuple[str, ...] = ("pattern", "static_optimization")
 OBJECTIVES: tuple[str, ...] = ("metabolic", "seed", "tracking")
 #: Default step-I objective (see docs/calibration.md for why).
 DEFAULT_OBJECTIVE = "metabolic"
@@ -314,6 +319,11 @@ class CalibrationSettings:
         activation dynamics (cited fixed defaults, docs/emg.md); the iliopsoas timing pattern
         goes through the same chain. ``"auto"`` (default) is resolved by the calibration:
         ``"emg"`` for the improved variant on a trial with EMG, else ``"raw"``.
+    unmeasured_curves : {"pattern", "static_optimization"}
+        Curves of the muscles without EMG on a trial with EMG (:data:`UNMEASURED_CURVES`):
+        ``"pattern"`` (default) the published timing pattern; ``"static_optimization"`` (opt-in,
+        hybrid) the static optimization on the starting model, labelled
+        ``"static optimization (hybrid): ..."`` (docs/calibration.md, "Hybrid curves").
     model : ModelSettings
         Curves, tendon, pennation, model mass; also readable flat (``settings.tendon``).
 
@@ -336,6 +346,9 @@ class CalibrationSettings:
     test_curves: str = choice(TEST_CURVES, "auto", "step-H test curves: 'auto' (emg with measured EMG in "
                               "the improved variant, else raw), 'raw' (the paper's) or 'emg' "
                               "(exotendon.emg: baseline, normalization, per-muscle delay, dynamics)")
+    unmeasured_curves: str = choice(UNMEASURED_CURVES, "pattern", "test curves of muscles without EMG next to "
+                                    "measured ones: 'pattern' (published timing) or 'static_optimization' "
+                                    "(hybrid, on the starting model)")
 
     def __post_init__(self) -> None:
         if isinstance(self.seed, (np.integer,)):
@@ -370,6 +383,8 @@ class CalibrationSettings:
         out = {k: ([list(p) for p in self.emg_map] if k == "emg_map" else getattr(self, k)) for k in _FLAT_ORDER}
         if self.test_curves != "raw":  # files of the paper's scheme keep their layout
             out["test_curves"] = self.test_curves
+        if self.unmeasured_curves != "pattern":  # default files keep their layout
+            out["unmeasured_curves"] = self.unmeasured_curves
         return out
 
     @classmethod
