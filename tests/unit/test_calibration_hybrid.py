@@ -60,6 +60,12 @@ def test_static_optimization_replaces_only_the_unmeasured_curve(gait, tmp_path):
     assert source["iliopsoas"] == no_emg.HYBRID_SOURCE and source["iliopsoas"].startswith("static optimization (hybrid)")
     assert {k: v for k, v in source.items() if k != "iliopsoas"} == {
         k: v for k, v in base.test_activation.attrs["source"].items() if k != "iliopsoas"}
+    # the same inputs as the hand-built construction it replaces (the curve put into gait.emg)
+    built = dataclasses.replace(gait, emg={**gait.emg, "iliopsoas": so.sel(muscle="iliopsoas").values},
+                                emg_source={**gait.emg_source, "iliopsoas": "static optimization"})
+    by_hand = CP.Problem.build(built, QUICK)
+    np.testing.assert_array_equal(by_hand.test_activation.values, hybrid.test_activation.values)
+    np.testing.assert_array_equal(by_hand.emg, hybrid.emg)
     cal = C.calibrate(gait, HYBRID)
     assert cal.timeseries.attrs["unmeasured_curves"] == "static_optimization"
     assert '"static optimization (hybrid)' in cal.timeseries.test_activation.attrs["source"]

@@ -11,8 +11,8 @@ objective").
   short of R² 0.90"): the iliopsoas test curve, a published timing pattern, starts too late for
   this subject's hip flexion moment. Two tests check that account: the residual is a flexion
   deficit in 40–59 % GC with the iliopsoas's timing and strength unknowns on their bounds, and
-  with the iliopsoas curve from static optimization (the EMG-free scheme) the same defaults
-  reach the joint target.
+  with the iliopsoas curve from static optimization (the opt-in
+  ``unmeasured_curves="static_optimization"``) the same defaults reach the joint target.
 * Over 5 seeds: joint R² spread ≤ 0.01 and spread of the metabolic energy ≤ 5 % (max − min over
   the mean). Seed 0 is the session's default calibration (root conftest.py).
 
@@ -21,15 +21,13 @@ Run with ``-s`` to see the numbers.
 
 from __future__ import annotations
 
-import dataclasses
+import json
 
 import numpy as np
 import pytest
 
 from exotendon.calibration import ACTIVATION_TOLERANCE, STRENGTH_FACTOR_BOUNDS, CalibrationSettings, calibrate
-from exotendon.calibration.no_emg import so_test_activations
-from exotendon.calibration.problem import resolve_model
-from exotendon.curves import get_curve_set
+from exotendon.calibration.no_emg import HYBRID_SOURCE
 from exotendon.emg import EMD_MIN, SHAPE_FACTOR_MIN
 from exotendon.readers import read_gait
 
@@ -98,16 +96,14 @@ def test_rajagopal2016_shortfall_is_a_late_stance_flexion_deficit(rajagopal):
 
 
 def test_rajagopal2016_reaches_the_joint_target_with_an_iliopsoas_curve_from_static_optimization(shared_data):
-    # the diagnosis's counter-check: keep the measured muscles on their EMG, give only the
-    # iliopsoas (no EMG: a published pattern) the timing of the static optimization on the
-    # subject's model (calibration.no_emg); measured: R² 0.962, r² 0.97 / 0.94 / 0.91
+    # the diagnosis's counter-check, the opt-in hybrid curves: keep the measured muscles on their
+    # EMG, give only the iliopsoas (no EMG: a published pattern) the timing of the static
+    # optimization on the subject's model (calibration.no_emg); measured: R² 0.961 (0.962 before
+    # the issue-13 optimizer; the same as the former hand-built curve to the last digit),
+    # r² 0.97 / 0.94 / 0.91
     gait = read_gait(shared_data / "rajagopal2016_walk")
-    settings, muscles, geometry = resolve_model(gait, CalibrationSettings())
-    so = so_test_activations(gait, muscles, geometry, curves=get_curve_set(settings.curves),
-                             pennation=settings.pennation, model_mass=settings.model_mass)
-    emg = {**gait.emg, "iliopsoas": np.asarray(so.sel(muscle="iliopsoas").values)}
-    source = {**gait.emg_source, "iliopsoas": "static optimization (diagnostic)"}
-    cal = calibrate(dataclasses.replace(gait, emg=emg, emg_source=source))
+    cal = calibrate(gait, CalibrationSettings(unmeasured_curves="static_optimization"))
+    assert json.loads(cal.timeseries.test_activation.attrs["source"])["iliopsoas"] == HYBRID_SOURCE
     _print("rajagopal2016, iliopsoas from static optimization", cal)
     assert cal.metrics.joint_r2 >= 0.90
     for k in TARGET_MUSCLES:
