@@ -169,14 +169,11 @@ def test_feasible_optimum_is_restricted_to_feasible_cells(maps):
     total = dm["total_metabolic_energy"].values
     frac = dm["infeasible_fraction"].values
     assert np.any(frac == 0.0) and np.any(frac > 0.0)
-    # Until the seed rule's BASELINE_SLACK (a calibrated activation of -6e-7 counted as a
-    # shortfall) the unconstrained optimum of this map sat in a cell infeasible by that one
-    # sample; now it is feasible, and then the two optima coincide. The restriction itself is
-    # exercised where it binds in test_feasible_optimum_skips_a_better_infeasible_cell.
+    # on this calibration (seed 10, see the fixture) the unconstrained optimum is in an
+    # infeasible cell, so the restriction binds on a real map; a synthetic map checks the rule
+    # itself (test_feasible_optimum_skips_a_better_infeasible_cell)
+    assert float(dm["optimum_infeasible_fraction"]) > 0.0
     assert float(dm["feasible_optimum_infeasible_fraction"]) == 0.0
-    if float(dm["optimum_infeasible_fraction"]) == 0.0:
-        assert float(dm["feasible_optimum_energy"]) == float(dm["optimum_energy"])
-        assert float(dm["feasible_optimum_stiffness"]) == float(dm["optimum_stiffness"])
     best = np.where(frac == 0.0, total, np.inf)
     i, k = np.unravel_index(np.argmin(best), best.shape)
     # bounded seed rule: no saving comes from an activation outside [0, 1], so on this
