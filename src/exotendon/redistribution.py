@@ -62,6 +62,7 @@ __all__ = [
     "SeedRedistribution",
     "redistribute_seed",
     "bounded_seed",
+    "SeedSplit",
     "UNMET",
     "KneeBalance",
     "StaticOptimizationResult",
@@ -300,38 +301,60 @@ def _bounded_seed(base, m_j, mask, moment_range) -> SeedRedistribution:
     def muscles_first(x):
         return np.moveaxis(np.broadcast_to(x, lead + (n_muscles,)), -1, 0)
 
-    new, shortfall, flexor_demand, extra, branch = bounded_seed(
-        muscles_first(base), m_j, muscles_first(low), muscles_first(high), mask)
+    split = bounded_seed(muscles_first(base), m_j, muscles_first(low), muscles_first(high), mask)
     return SeedRedistribution(
-        muscle_moments=np.moveaxis(new, 0, -1),
+        muscle_moments=np.moveaxis(split.moments, 0, -1),
         spring_moment=np.array(m_j),
-        flexor_demand=flexor_demand,
-        extensor_extra=extra,
-        branch=branch,
-        biological_moment=new.sum(axis=0),
-        shortfall=shortfall,
+        flexor_demand=split.flexor_demand,
+        extensor_extra=split.extensor_extra,
+        branch=split.branch,
+        biological_moment=split.moments.sum(axis=0),
+        shortfall=split.shortfall,
     )
 
 
+@dataclass(frozen=True)
+class SeedSplit:
+    """What :func:`bounded_seed` returns: the bounded seed rule on muscles-first arrays.
+
+    Attributes
+    ----------
+    moments : ndarray (M, ...)
+        New muscle moments [N·m], muscles first.
+    shortfall : ndarray (...)
+        Target − achieved [N·m] (< 0: extension missing), 0 where the rule meets the target.
+    flexor_demand, extensor_extra, branch : ndarray (...)
+        As in :class:`SeedRedistribution`.
+    """
+
+    moments: np.ndarray
+    shortfall: np.ndarray
+    flexor_demand: np.ndarray
+    extensor_extra: np.ndarray
+    branch: np.ndarray
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
+
+
 def bounded_seed(base: np.ndarray, m_j: np.ndarray, low: np.ndarray, high: np.ndarray,
-                 flexor_mask: np.ndarray) -> tuple[np.ndarray, ...]:
+                 flexor_mask: np.ndarray) -> SeedSplit:
     """The bounded seed rule of :func:`redistribute_seed` (``moment_range`` given) on MUSCLES-FIRST
     arrays, without input checks: the stiffness sweep's kernel entry (inputs already checked).
 
     ``base``, ``low``, ``high`` (M, ...) are the baseline moments and the moments at a = 0 and
     a = 1 [N·m] (any strides; e.g. ``np.moveaxis(x, -2, 0)`` of a ``(K, M, N)`` array),
     ``m_j`` (...) the spring moment, ``flexor_mask`` (M,) bool. Each muscle group is computed on
-    its own slabs only (the rule never moves a flexor's moment into an extensor's). Returns
-    ``(new (M, ...), shortfall, flexor_demand, extensor_extra, branch)``, the fields of
-    :class:`SeedRedistribution`.
+    its own slabs only (the rule never moves a flexor's moment into an extensor's). Returns a
+    :class:`SeedSplit` (the fields of :class:`SeedRedistribution`, muscles first).
 
     Examples
     --------
     >>> base = np.array([[30.0], [10.0], [-5.0], [-15.0]])      # (M, 1)
     >>> q = np.array([[5.0], [2.0], [0.0], [0.0]])
     >>> h = np.array([[60.0], [40.0], [-20.0], [-30.0]])
-    >>> new, shortfall, *_ = bounded_seed(base, np.array([90.0]), q, h, FLEXOR_MASK)
-    >>> new[:, 0].tolist(), shortfall.tolist()
+    >>> split = bounded_seed(base, np.array([90.0]), q, h, FLEXOR_MASK)
+    >>> split.moments[:, 0].tolist(), split.shortfall.tolist()
     ([5.0, 2.0, -20.0, -30.0], [-27.0])
     """
     n_muscles = base.shape[0]
@@ -348,8 +371,8 @@ def bounded_seed(base: np.ndarray, m_j: np.ndarray, low: np.ndarray, high: np.nd
     new, shortfall, t, extra, branch = _jit.seed_rows(
         flat(base), np.ascontiguousarray(np.broadcast_to(m_j, lead), dtype=float).reshape(size),
         flat(low), flat(high), fi, ei, UNMET)
-    return (new.reshape((n_muscles,) + lead), shortfall.reshape(lead), t.reshape(lead), extra.reshape(lead),
-            branch.reshape(lead))
+    return SeedSplit(moments=new.reshape((n_muscles,) + lead), shortfall=shortfall.reshape(lead),
+                     flexor_demand=t.reshape(lead), extensor_extra=extra.reshape(lead), branch=branch.reshape(lead))
 
 
 # ============================================================================ MDC

@@ -568,13 +568,15 @@ def test_compiled_seed_rule_is_the_same_in_every_layout():
     base, q, h = _random_bounded_case(rng, (7, 9))
     base = base[:1]  # one baseline, broadcast over the 7 rows
     m_j = rng.uniform(-60.0, 200.0, (7, 9))
-    new, short, t, extra, branch = bounded_seed(np.moveaxis(base, -1, 0), m_j, np.moveaxis(q, -1, 0),
-                                                np.moveaxis(h, -1, 0), FLEXOR_MASK)
+    split = bounded_seed(np.moveaxis(base, -1, 0), m_j, np.moveaxis(q, -1, 0), np.moveaxis(h, -1, 0), FLEXOR_MASK)
+    new, short, t, extra, branch = (split.moments, split.shortfall, split.flexor_demand, split.extensor_extra,
+                                    split.branch)
     assert new.shape == (4, 7, 9) and short.shape == branch.shape == (7, 9)
     for k, n in [(0, 0), (3, 4), (6, 8), (5, 1)]:
         one = bounded_seed(base[0, n][:, None], m_j[k, n][None], q[k, n][:, None], h[k, n][:, None], FLEXOR_MASK)
-        np.testing.assert_array_equal(new[:, k, n], one[0][:, 0])
-        assert (short[k, n], t[k, n], extra[k, n], branch[k, n]) == (one[1][0], one[2][0], one[3][0], one[4][0])
+        np.testing.assert_array_equal(new[:, k, n], one.moments[:, 0])
+        assert (short[k, n], t[k, n], extra[k, n], branch[k, n]) == (
+            one.shortfall[0], one.flexor_demand[0], one.extensor_extra[0], one.branch[0])
 
 
 def test_negative_spring_moment_without_active_flexion_shares_by_capacity():
@@ -622,7 +624,8 @@ def test_bounded_seed_keeps_a_baseline_within_the_activation_tolerance_of_its_ra
     h = np.array([[60.0], [40.0], [-20.0], [-30.0]])
     for a_rf, expect_short in ((-6e-7, 0.0), (-1e-4, True)):
         base = np.array([[30.0], [2.0 + a_rf * 38.0], [-5.0], [-15.0]])
-        new, shortfall, *_ = bounded_seed(base, np.array([0.0]), q, h, FLEXOR_MASK)
+        split = bounded_seed(base, np.array([0.0]), q, h, FLEXOR_MASK)
+        new, shortfall = split.moments, split.shortfall
         if expect_short is True:
             assert abs(shortfall[0]) == pytest.approx(1e-4 * 38.0, rel=1e-6)
         else:

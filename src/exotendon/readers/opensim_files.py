@@ -34,7 +34,7 @@ from ._common import (
 from .plausibility import DIVIDED_BY_MASS, check_moment, check_stride_time
 from .settings import DataSettings, emg_map_dict
 
-__all__ = ["OpenSimFiles", "read_opensim", "read_emg_channels", "table_time", "table_columns",
+__all__ = ["OpenSimFiles", "read_opensim", "read_emg_channels", "EmgChannels", "table_time", "table_columns",
            "OPENSIM_EMG_MAP"]
 
 #: EMG channels used per muscle in OpenSim EMG files (rajagopal2016 naming). Hamstrings = mean of
@@ -103,6 +103,26 @@ def table_columns(table: Table, names: Sequence[str], what: str) -> np.ndarray:
     return cols
 
 
+@dataclasses.dataclass(frozen=True)
+class EmgChannels:
+    """What :func:`read_emg_channels` returns: one cycle of an EMG file on the gait grid.
+
+    Attributes
+    ----------
+    emg : dict of str to ndarray (N,)
+        Envelope of each model muscle [1] (clipped at 0, scaled to peak 1 in the cycle).
+    source : dict of str to str
+        Where each muscle's envelope came from (file, columns, window, processing).
+    auxiliary : dict of str to ndarray (N,)
+        The file's other channels, processed the same way, keyed by lower-case column name:
+        ``Gait.emg_auxiliary`` (the crosstalk check).
+    """
+
+    emg: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
+    source: dict[str, str] = dataclasses.field(default_factory=dict)
+    auxiliary: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
+
+
 def read_emg_channels(
     emg_path: str | Path,
     t_start: float,
@@ -110,9 +130,9 @@ def read_emg_channels(
     emg_map: Mapping[str, str | Sequence[str]] | None,
     n_samples: int,
     label: str,
-) -> tuple[dict[str, np.ndarray], dict[str, str], dict[str, np.ndarray]]:
+) -> EmgChannels:
     """EMG channels over one window on the grid (clipped at 0, scaled to peak 1 in the cycle), and
-    the file's other channels: ``(emg, emg_source, auxiliary)``.
+    the file's other channels, as an :class:`EmgChannels`.
 
     ``auxiliary`` holds every column that is not mapped alone to a model muscle (vastus
     lateralis, gluteus medius, the hamstrings' parts …), over the same window, processed the
@@ -148,7 +168,7 @@ def read_emg_channels(
         except GaitDataError:  # a window the file does not cover: no auxiliary channels (the model ones raise)
             kept = []
         aux = auxiliary_envelopes(dict(zip(kept, chans)), singles, taken=list(emg))
-    return emg, source, aux
+    return EmgChannels(emg=emg, source=source, auxiliary=aux)
 
 
 def read_opensim(files: OpenSimFiles, settings: DataSettings) -> Gait:
@@ -211,9 +231,10 @@ def read_opensim(files: OpenSimFiles, settings: DataSettings) -> Gait:
                       else f"the whole file {t0:g}-{t1:g} s, no window given")
     for name, values, joint in zip(m_names, mom, ("hip", "knee")):
         check_moment(moments.path, name, values, source=DIVIDED_BY_MASS, mass=mass, joint=joint)
-    emg, source, aux = ({}, {}, {})
+    channels = EmgChannels()
     if files.emg is not None:
-        emg, source, aux = read_emg_channels(files.emg, t0, t1, emg_map, n_samples, Path(files.emg).name)
+        channels = read_emg_channels(files.emg, t0, t1, emg_map, n_samples, Path(files.emg).name)
+    emg, source, aux = channels.emg, channels.source, channels.auxiliary
     provenance = (
         f"OpenSim files {Path(files.coordinates).name}"
         + (f" + {Path(files.moments).name}" if files.moments is not None else "")

@@ -12,7 +12,7 @@ from ..errors import GaitDataError
 from ..gait import MIN_SAMPLES, Gait
 from ..numerics import cycle_grid
 from ._common import angle_to_rad, read_sto, window_samples
-from .opensim_files import read_emg_channels, table_columns, table_time
+from .opensim_files import EmgChannels, read_emg_channels, table_columns, table_time
 
 __all__ = [
     "read_rajagopal2016",
@@ -132,10 +132,11 @@ def read_rajagopal2016(
         f"largest over the blend: {step_max[0] * deg:+.2f} deg, {step_max[1] * deg:+.2f} deg, "
         f"{step_max[2]:+.3f} N*m/kg, {step_max[3]:+.3f} N*m/kg"
     )
-    emg, source, aux = {}, {}, {}
+    channels = EmgChannels()
     emg_file = folder / "electromyography.sto"
     if emg_file.is_file() or emg_map is not None:
-        emg, source, aux = read_emg_channels(emg_file, hs0, hs1, emg_map, n, "rajagopal2016 electromyography.sto")
+        channels = read_emg_channels(emg_file, hs0, hs1, emg_map, n, "rajagopal2016 electromyography.sto")
+    emg, source, aux = channels.emg, channels.source, channels.auxiliary
     provenance = (
         "Rajagopal et al. 2016 (IEEE TBME 63:2068) walking trial via opensim-core example3DWalking "
         f"(Apache-2.0), right leg, heel strikes {hs0:g} and {hs1:g} s, stride {stride:.5g} s; " + seam
