@@ -284,14 +284,19 @@ def run(
         the_study = Study.from_results(calibration, result, cfg, gait)
         the_study.write(tmp, progress=progress.stages(), figures=figures)
         summary = the_study.summary
-    from .report import emg_flags_line
-
-    flags = emg_flags_line(summary)  # one more line only if an EMG channel is flagged (docs/emg.md)
-    progress.done(
+    progress.done(_with_emg_flags(
         f"exotendon: wrote {target} in {time.perf_counter() - t0:.1f} s: optimal stiffness "
         f"{summary['optimal_stiffness_nm_per_rad']:.4g} N·m/rad, metabolic change "
-        f"{summary['metabolic_change_percent']:+.2f} % vs J = 0" + (f"\n{flags}" if flags else "")
-    )
+        f"{summary['metabolic_change_percent']:+.2f} % vs J = 0", summary))
+
+
+def _with_emg_flags(line: str, summary: Any) -> str:
+    """``line``, then one more line only if an EMG channel of summary ``emg_flags`` is flagged
+    (crosstalk or baseline: docs/emg.md)."""
+    from .report import emg_flags_line
+
+    flags = emg_flags_line(summary)
+    return line + (f"\n{flags}" if flags else "")
 
 
 @app.command()
@@ -328,7 +333,10 @@ def calibrate(
             calibration = backend.calibrate(gait, cfg.calibration, model=cfg.model, **progress.api_kwargs(report))
         with progress.stage("Writing calibration.json, timeseries.nc"):
             write_calibration(tmp, calibration, gait, cfg)
-    progress.done(f"exotendon: wrote {target}")
+    from .report import emg_flags_block
+
+    progress.done(_with_emg_flags(f"exotendon: wrote {target}",
+                                  {"emg_flags": emg_flags_block(getattr(calibration, "timeseries", None))}))
 
 
 @app.command()
@@ -359,10 +367,9 @@ def sweep(
         summary = the_study.summary
         summary_note = {"calibration_file": str(calibration_file)}
         (tmp / "sweep_source.json").write_text(json.dumps(summary_note) + "\n")
-    progress.done(
+    progress.done(_with_emg_flags(
         f"exotendon: wrote {target} in {time.perf_counter() - t0:.1f} s: optimal stiffness "
-        f"{summary['optimal_stiffness_nm_per_rad']:.4g} N·m/rad"
-    )
+        f"{summary['optimal_stiffness_nm_per_rad']:.4g} N·m/rad", summary))
 
 
 @app.command()
@@ -482,7 +489,7 @@ def figures(
         summary = build_summary(sweep_ds, timeseries=timeseries)
     with staging as tmp, _Progress(quiet) as progress:
         write_figures(tmp, sweep_ds, timeseries, summary, params, report=True, progress=progress.stages())
-    progress.done(f"exotendon: wrote {out}")
+    progress.done(_with_emg_flags(f"exotendon: wrote {out}", summary))
 
 
 @app.command("export-osim")
