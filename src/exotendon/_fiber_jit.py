@@ -14,7 +14,8 @@ arithmetic is that of the NumPy reference each pass replaces, in the same order:
 * :class:`SeedRange` — the seed rule's a = 1 force update and activation bounds
   (``_sweep_kernel.seed_kernel``), re-evaluated only where the forces moved, and
   :meth:`FiberPass.passive` its a = 0 force;
-* :class:`SampleLinearization` — :meth:`exotendon.muscle.CompliantLinearization.coefficients`.
+* :class:`SampleLinearization` — :meth:`exotendon.muscle.CompliantLinearization.coefficients`
+  (defined in :mod:`exotendon._so_linear`, re-exported here).
 
 So the sweep's answers are unchanged bit for bit (tests/unit/test_fiber_jit.py compares each
 pass with its reference on the stored calibration, with ``array_equal``).
@@ -47,6 +48,7 @@ import numpy as np
 from numba import njit
 
 from ._curve_blocks import curve_blocks
+from ._so_linear import SampleLinearization
 from .curves import TENDON_STRAIN_AT_ONE_NORM_FORCE
 from .muscle import ACTIVE_MULTIPLIER_FLOOR, MIN_FIBER_PROJECTION
 from .numerics import periodic_derivative
@@ -200,55 +202,6 @@ def _passive_finish(fmax, fpe_b, cos_b, out):
         for s in range(n):
             c = i * n + s
             out[c] = cos_b[c] * fmax[i] * fpe_b[c]
-
-
-# ---------------------------------------------------------------------------------------------
-# compiled stages over sample rows (S, M): the static optimization's linearization
-# ---------------------------------------------------------------------------------------------
-@njit(**_J)
-def _sample_geometry(force, rows, j0, j1, sample, lmt, vmt, ls, l0, height, strain_scale, strain_c, pennate, vmax,
-                     fv_table, lnorm_b, cos_b, v_b):
-    """l̃, cos α of rows ``rows[j0:j1]`` from the curve strains ``strain_c`` (ε = strain / strain
-    scale), and into ``v_b`` ṽ_qs = −cos α V_MT / V_max (pennation) or f_V(ṽ_qs) from ``fv_table``."""
-    m = force.shape[1]
-    c = 0
-    for j in range(j0, j1):
-        s = sample[rows[j]]
-        for i in range(m):
-            x = lmt[s, i] - ls[i] * (1.0 + strain_c[c] / strain_scale[i])
-            x_min = MIN_FIBER_PROJECTION * l0[i]
-            if x < x_min:
-                x = x_min
-            lm = _hypot(x, height[i])
-            cos_a = x / lm
-            cos_b[c] = cos_a
-            lnorm_b[c] = lm / l0[i]
-            v_b[c] = -cos_a * vmt[s, i] / vmax[i] if pennate else fv_table[s, i]
-            c += 1
-
-
-@njit(**_J)
-def _sample_force(force, rows, j0, j1, fmax, out):
-    m = force.shape[1]
-    c = 0
-    for j in range(j0, j1):
-        r = rows[j]
-        for i in range(m):
-            out[c] = _slack(force[r, i] / fmax[i])
-            c += 1
-
-
-@njit(**_J)
-def _sample_finish(j0, j1, fmax, fl_b, fpe_b, fv_b, cos_b, active, passive):
-    """A = max(F_max f_L f_V cos α, 0), P = F_max f_PE cos α into rows j0:j1 of ``active``, ``passive``."""
-    m = fmax.size
-    c = 0
-    for j in range(j0, j1):
-        for i in range(m):
-            a = fmax[i] * fl_b[c] * fv_b[c] * cos_b[c]
-            active[j, i] = 0.0 if a < 0.0 else a
-            passive[j, i] = fmax[i] * fpe_b[c] * cos_b[c]
-            c += 1
 
 
 class FiberPass:
@@ -539,43 +492,3 @@ class SeedRange:
             f.curves.active_force_length(k["lnorm"], k["fl"])
             f.curves.passive_force_length(k["lnorm"], k["fpe"])
             _store(self.cells, c0, c1, k["fl"], k["fpe"], self.fl, self.fpe)
-
-
-class SampleLinearization:
-    """:meth:`exotendon.muscle.CompliantLinearization.coefficients`, compiled and in blocks, into
-    preallocated arrays (``lin`` is the linearization; rows are (stiffness × sample), muscles last)."""
-
-    def __init__(self, lin: Any, n_rows: int) -> None:
-        self.lin = lin
-        self.curves = curve_blocks(lin.curves)
-        m = lin.fmax.size
-        self.pennate = lin.force_velocity is None
-        self.fv_table = np.zeros((1, m)) if self.pennate else np.ascontiguousarray(lin.force_velocity)
-        self.block_rows = max(1, BLOCK_CELLS // m)
-        size = self.block_rows * m
-        self._buffers = {k: np.empty(size) for k in ("a", "b", "lnorm", "cos", "vnorm", "fl", "fpe", "fv")}
-        self.active = np.empty((n_rows, m))
-        self.passive = np.empty((n_rows, m))
-
-    def coefficients(self, force: np.ndarray, rows: np.ndarray, sample: np.ndarray,
-                     out: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """(A, P) [N] of rows ``rows`` of ``force`` (S, M) at cycle samples ``sample[rows]``, shape
-        (len(rows), M): into ``out``, or views of the instance's arrays (overwritten by the next call)."""
-        q, m = self.lin, self.lin.fmax.size
-        active, passive = (self.active[:rows.size], self.passive[:rows.size]) if out is None else out
-        for j0 in range(0, rows.size, self.block_rows):
-            j1 = min(j0 + self.block_rows, rows.size)
-            cells = (j1 - j0) * m
-            b = {k: v[:cells] for k, v in self._buffers.items()}
-            _sample_force(force, rows, j0, j1, q.fmax, b["a"])
-            self.curves.tendon_force_length_inverse(b["a"], b["b"])
-            _sample_geometry(force, rows, j0, j1, sample, q.lmt, q.mtu_velocity, q.ls, q.l0, q.height,
-                             q.strain_scale, b["b"], self.pennate, q.vmax, self.fv_table, b["lnorm"], b["cos"],
-                             b["vnorm"])
-            self.curves.active_force_length(b["lnorm"], b["fl"])
-            self.curves.passive_force_length(b["lnorm"], b["fpe"])
-            if self.pennate:
-                self.curves.force_velocity(b["vnorm"], b["fv"])
-            _sample_finish(j0, j1, q.fmax, b["fl"], b["fpe"], b["fv"] if self.pennate else b["vnorm"], b["cos"],
-                           active, passive)
-        return active, passive

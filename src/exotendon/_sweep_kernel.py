@@ -17,6 +17,7 @@ import numpy as np
 import xarray as xr
 
 from . import _fiber_jit as _fiber
+from . import _so_jit as _so
 from . import _sweep_jit as _jit
 from . import geometry as _geometry
 from . import muscle as _muscle
@@ -472,11 +473,20 @@ def static_optimization_kernel(
     pin_p = np.full((n_rows, n_m), np.nan)
     target = np.ascontiguousarray(target)
 
-    def solve(rows: np.ndarray, keep: np.ndarray, active: np.ndarray, passive: np.ndarray, relaxation: float):
-        # compiled: relax the linearization, solve each row's QP, write its forces (issue 13)
-        _jit.relax_and_solve(rows, keep, active, passive, relaxation, coef_a, coef_p, pinned, pin_a, pin_p,
-                             sample, arm_rows, target, lower, upper, knee_rows, knee_target, knee_balance,
-                             BALANCE_TOLERANCE, force, activation, feasible, shortfall)
+    lam = np.full((n_rows, 2), np.nan)  # each row's QP multipliers, the warm start of its next QP
+    residual = np.zeros(n_rows)
+    best = np.full(n_rows, np.inf)  # smallest residual of each row so far
+    last_gain = np.zeros(n_rows, dtype=np.int64)  # iteration of its last improvement
+    book = (residual, best, last_gain, pinned, pin_a, pin_p)
+    problem = (sample, arm_rows, target, lower, upper, knee_rows, knee_target, knee_balance, BALANCE_TOLERANCE)
+    none = np.empty(0)
+
+    def solve(rows: np.ndarray, linearization: np.ndarray, relaxation: float) -> None:
+        # compiled: relax towards the new linearization (2, rows, M), solve each row's QP (warm from
+        # its last multipliers), write its forces (issue 13)
+        _so.step_block(rows, 0, rows.size, (none, none, none, none), fmax, state, book,
+                       (0, 0.0, 0.0, 0, True, relaxation, False), problem, lam, (feasible, shortfall), linearization,
+                       rows, 0, rows)
 
     rigid = _muscle.rigid_force_coefficients(
         model.lmt, model.vmt, model.arrays, curves=model.curves, pennation=model.pennation
@@ -484,44 +494,58 @@ def static_optimization_kernel(
     coef_a = np.ascontiguousarray(np.asarray(rigid.active).T)[sample]  # (S, M)
     coef_p = np.ascontiguousarray(np.asarray(rigid.passive).T)[sample]
     rows = np.arange(n_rows)
-    solve(rows, np.ones(n_rows, dtype=bool), coef_a, coef_p, 0.0)
+    state = (force, activation, coef_a, coef_p)
+    fmax = np.ascontiguousarray(model.arrays.max_isometric_force, dtype=float)
+    solve(rows, np.empty((2, 1, n_m)), 0.0)
     report("redistribution", 1.0)
-    residual = np.zeros(n_rows)
     iterations = 0
     if model.tendon == "compliant":
         q = _muscle.CompliantLinearization.at(
             model.lmt, model.vmt, model.arrays, curves=model.curves, pennation=model.pennation
         )
         linearize = _fiber.SampleLinearization(q, n_rows)  # compiled q.coefficients, in blocks
-        best = np.full(n_rows, np.inf)  # smallest residual of each row so far
-        last_gain = np.zeros(n_rows, dtype=np.int64)  # iteration of its last improvement
+        block = linearize.block_rows
+        block_ap = np.empty((2, block, n_m))  # a block's new linearization (A, P)
+        pin_j = np.empty(block, dtype=np.int64)
+        kept = np.empty(n_rows, dtype=np.int64)
         with np.errstate(all="ignore"):
             for iterations in range(1, max_iterations + 1):
-                active, passive = linearize.coefficients(force, rows, sample)
-                # no progress for STALL_WINDOW iterations (e.g. a fiber at luo2022's passive
-                # step, l̃ = 1, where no exact fixed point exists): stop that row
-                r, stalled, pin_now = _jit.consistency_check(
-                    rows, force, activation, active, passive, residual, best, last_gain, pinned, iterations,
-                    float(tolerance), STALL_FRACTION, STALL_WINDOW)
-                # a row stalled on luo2022's passive step: pin the offending fiber just below
-                # l̃ = 1 (the consistent state inside the jump) and iterate the others on
-                if pin_now.any():
-                    ok_rows = pin_step(linearize, rows[pin_now], force, activation, active[pin_now],
-                                       passive[pin_now], sample, (lower, upper, pin_a, pin_p))
+                # per block of rows: the linearization at the current forces (its curves), then,
+                # compiled and fused (_so_jit.step_block): the coefficients, the residual and the
+                # stall bookkeeping, and for each row still iterating the under-relaxed update of
+                # its linearization (the plain update oscillates between the extensors with a
+                # factor ≈ −0.9 on the default calibration; pinned muscles keep theirs) and its QP
+                settings = (iterations, float(tolerance), STALL_FRACTION, STALL_WINDOW,
+                            iterations < max_iterations, RELAXATION, True)
+                n_kept = 0
+                for j0 in range(0, rows.size, block):
+                    j1 = min(j0 + block, rows.size)
+                    b = linearize.block(force, rows, j0, j1, sample)
+                    n_kept, n_pin = _so.step_block(rows, j0, j1, (b["fl"], b["fpe"], b["fv"], b["cos"]), fmax, state,
+                                                   book, settings, problem, lam, (feasible, shortfall), block_ap,
+                                                   kept, n_kept, pin_j)
+                    if n_pin == 0:
+                        continue
+                    # rows stalled (no progress for STALL_WINDOW iterations) with a residual above
+                    # the tolerance, e.g. a fiber at luo2022's passive step, l̃ = 1, where no exact
+                    # fixed point exists: pin the offending fiber just below l̃ = 1 (the consistent
+                    # state inside the jump) and iterate the others on; a row not pinned stops
+                    jb = pin_j[:n_pin]
+                    ok_rows = pin_step(linearize, rows[j0 + jb], force, activation, block_ap[0][jb],
+                                       block_ap[1][jb], sample, (lower, upper, pin_a, pin_p))
                     pinned[ok_rows] = True
                     last_gain[ok_rows] = iterations
                     best[ok_rows] = np.inf
-                    stalled &= ~np.isin(rows, ok_rows)
-                keep = ~((r <= tolerance) | stalled)
-                if not keep.any() or iterations == max_iterations:
+                    ok = np.isin(rows[j0 + jb], ok_rows)
+                    if iterations < max_iterations:
+                        solve(ok_rows, np.ascontiguousarray(block_ap[:, jb[ok]]), RELAXATION)
+                    kept[n_kept:n_kept + ok_rows.size] = ok_rows
+                    n_kept += ok_rows.size
+                if n_kept == 0 or iterations == max_iterations:
                     break
                 # the inverse dynamics at the final forces is the last share of the stage
                 report("fiber state", 0.9 * iterations / max_iterations)
-                # under-relaxed update of the linearization (the plain update oscillates
-                # between the extensors with a factor ≈ −0.9 on the default calibration); the
-                # pinned muscles keep theirs
-                solve(rows, keep, active, passive, RELAXATION)
-                rows = rows[keep]
+                rows = kept[:n_kept].copy()
     force, activation, feasible, shortfall, residual = (
         x[source] for x in (force, activation, feasible, shortfall, residual)
     )

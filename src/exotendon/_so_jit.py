@@ -1,0 +1,308 @@
+"""The fused step of the static optimization's compliant-tendon fixed point, compiled (issue 13).
+
+:func:`exotendon._so_loop.iterate` runs the fixed point of
+:func:`exotendon._sweep_kernel.static_optimization_kernel` in blocks of rows (stiffness × cycle
+sample). Per block, once the linearization's curves are evaluated
+(:meth:`exotendon._so_linear.SampleLinearization.block`), :func:`step_block` does the rest of
+the iteration for each row in one compiled pass, with no (S, M) temporaries:
+
+1. the coefficients A = max(F_max f_L f_V cos α, 0), P = F_max f_PE cos α;
+2. the consistency residual and the stall bookkeeping (:func:`exotendon._sweep_jit.consistency_check`);
+3. the under-relaxed update of the row's linearization, the pinned muscles held, and its QP
+   (:func:`exotendon._sweep_jit.relax_and_solve`).
+
+The arithmetic is that of those functions, in their order. The QP is solved from the row's
+previous solution (its multipliers λ), which is exact, not an approximation:
+
+* hip only (:func:`hip_warm`): the breakpoint solve of :func:`exotendon._qp_jit.qp_row` picks the
+  segment k of the sorted breakpoints with g(s_{k−1}) < b ≤ g(s_k) (g the computed,
+  non-decreasing moment of the clipped activations). The previous λ gives the breakpoints L ≤ λ <
+  U next to it; when g(L) < b ≤ g(U) they ARE s_{k−1} and s_k, and the segment's activations
+  follow with the same arithmetic (the same bits) without sorting or evaluating g at every
+  breakpoint;
+* hip + knee (:func:`knee_warm`): the dual Newton of ``qp_row`` started at the previous λ on the
+  unprojected targets. When it converges (residual at round-off) the targets are reachable, so
+  the hip-priority projection is the identity, and a = clip(λ₁ c + λ₂ d) with both balances met
+  is the unique minimizer of the strictly convex QP: the answer of the cold solve to round-off.
+
+Whatever the warm start does not certify is solved by ``qp_row`` itself.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ._qp_jit import NEWTON_ACCEPT, NEWTON_REGULARIZATION, activation, qp_row, scratch
+
+__all__ = ["WARM_ITERATIONS", "hip_warm", "knee_warm", "step_block"]
+
+#: Dual Newton iterations from the previous λ (hip + knee) before the cold solve takes over (a
+#: numerical choice; a converged warm Newton is exact whatever the count).
+WARM_ITERATIONS = 4
+_J = dict(cache=True, error_model="numpy")
+# rows of the scratch ``ws`` (_NW, 2M): coefficients, bounds, activations, breakpoints
+_C, _D, _LO, _HI, _A, _BR, _NW = range(7)
+
+
+@njit(inline="always", **_J)
+def _clip(x, lo, hi):
+    return min(max(x, lo), hi)
+
+
+@njit(inline="always", **_J)
+def _g(ws, m, x):
+    """Σ clip(x c_i, lo_i, hi_i) c_i, as ``qp_row``'s breakpoint count evaluates it."""
+    g = 0.0
+    for i in range(m):
+        g += _clip(x * ws[_C, i], ws[_LO, i], ws[_HI, i]) * ws[_C, i]
+    return g
+
+
+@njit(**_J)
+def hip_warm(ws, m, b, guess):
+    """The hip-only QP min Σ a² s.t. Σ c a = b, lo ≤ a ≤ hi of the loaded ``ws`` from the
+    multiplier ``guess`` (NaN: none). Returns (solved, λ, b'): when ``solved``, ``ws[_A]`` holds
+    the activations of ``qp_row``'s solve, bit for bit (module docstring)."""
+    g_min = 0.0
+    g_max = 0.0
+    for i in range(m):
+        ci = ws[_C, i]
+        if ci > 0.0:
+            g_min += ci * ws[_LO, i]
+            g_max += ci * ws[_HI, i]
+        else:
+            g_min += ci * ws[_HI, i]
+            g_max += ci * ws[_LO, i]
+    if b >= g_max or b <= g_min:  # the target at or beyond the range: every muscle at a bound
+        upper = b >= g_max
+        for i in range(m):
+            ci, lo_i, hi_i = ws[_C, i], ws[_LO, i], ws[_HI, i]
+            if ci == 0.0:
+                ws[_A, i] = _clip(0.0, lo_i, hi_i)
+            elif (ci > 0.0) == upper:
+                ws[_A, i] = hi_i
+            else:
+                ws[_A, i] = lo_i
+        return True, guess, _clip(b, g_min, g_max)
+    if not (g_min < b < g_max):  # NaN
+        return False, np.nan, b
+    if guess != guess:
+        c2 = 0.0
+        for i in range(m):
+            c2 += ws[_C, i] * ws[_C, i]
+        guess = b / c2
+    low = -np.inf
+    high = np.inf
+    for j in range(2 * m):
+        i = j % m
+        ci = ws[_C, i]
+        v = (ws[_LO, i] if j < m else ws[_HI, i]) / ci if ci != 0.0 else 0.0
+        if v <= guess:
+            if v > low:
+                low = v
+        elif v < high:
+            high = v
+        elif v != v:
+            return False, np.nan, b
+    if not (low > -np.inf and high < np.inf):
+        return False, np.nan, b
+    if not (_g(ws, m, low) < b and _g(ws, m, high) >= b):
+        return False, np.nan, b
+    mid = 0.5 * (low + high)
+    alpha = 0.0
+    beta = 0.0
+    for i in range(m):
+        ci = ws[_C, i]
+        x = mid * ci
+        if x > ws[_LO, i] and x < ws[_HI, i]:
+            alpha += ci * ci
+        else:
+            beta += ci * _clip(x, ws[_LO, i], ws[_HI, i])
+    lam = (b - beta) / alpha if alpha > 0.0 else mid
+    for i in range(m):
+        ws[_A, i] = _clip(lam * ws[_C, i], ws[_LO, i], ws[_HI, i])
+    return True, lam, b
+
+
+@njit(inline="always", **_J)
+def _pinv2(g11, g12, g22):
+    """The (pseudo-)inverse of a 2×2 Gram matrix, as ``qp_row``'s Newton forms it."""
+    det = g11 * g22 - g12 * g12
+    trace = g11 + g22
+    if det > 1e-12 * trace * trace:
+        return g22 / det, -g12 / det, g11 / det
+    if trace > 0.0:
+        t2 = trace * trace
+        return g11 / t2, g12 / t2, g22 / t2
+    return 0.0, 0.0, 0.0
+
+
+@njit(**_J)
+def knee_warm(ws, m, b1, b2, l1, l2):
+    """The hip + knee QP (Σ c a = b1, Σ d a = b2) of the loaded ``ws`` by the dual Newton of
+    ``qp_row`` from (``l1``, ``l2``), at most :data:`WARM_ITERATIONS` steps, accepted at its
+    tolerance (1e-12 of the moment scale). Returns (converged, λ₁, λ₂); ``ws[_A]`` = the
+    activations where converged."""
+    eq_scale = 0.0
+    for i in range(m):
+        bound = max(abs(ws[_LO, i]), abs(ws[_HI, i]))
+        eq_scale += (abs(ws[_C, i]) + abs(ws[_D, i])) * bound
+    eq_scale += abs(b1) + abs(b2)
+    eq_tol = 1e-10 * max(eq_scale, 1e-300) * NEWTON_ACCEPT
+    g11a = 0.0
+    g12a = 0.0
+    g22a = 0.0
+    for i in range(m):
+        ci, di = ws[_C, i], ws[_D, i]
+        g11a += ci * ci
+        g12a += ci * di
+        g22a += di * di
+    for iteration in range(WARM_ITERATIONS + 1):
+        s1 = 0.0
+        s2 = 0.0
+        for i in range(m):
+            ai = _clip(l1 * ws[_C, i] + l2 * ws[_D, i], ws[_LO, i], ws[_HI, i])
+            ws[_A, i] = ai
+            s1 += ws[_C, i] * ai
+            s2 += ws[_D, i] * ai
+        r1 = b1 - s1
+        r2 = b2 - s2
+        if max(abs(r1), abs(r2)) <= eq_tol:
+            return True, l1, l2
+        if iteration == WARM_ITERATIONS:
+            break
+        g11 = 0.0
+        g12 = 0.0
+        g22 = 0.0
+        for i in range(m):
+            ci, di = ws[_C, i], ws[_D, i]
+            x = l1 * ci + l2 * di
+            if x > ws[_LO, i] and x < ws[_HI, i]:
+                g11 += ci * ci
+                g12 += ci * di
+                g22 += di * di
+        mu = NEWTON_REGULARIZATION if g11 * g22 - g12 * g12 <= 1e-12 * (g11 + g22) ** 2 else 0.0
+        p11, p12, p22 = _pinv2(g11 + mu * g11a, g12 + mu * g12a, g22 + mu * g22a)
+        l1 += p11 * r1 + p12 * r2
+        l2 += p12 * r1 + p22 * r2
+    return False, l1, l2
+
+
+@njit(**_J)
+def step_block(rows, j0, j1, curves, fmax, state, bookkeeping, settings, problem, lam, out, block_ap, next_rows,
+               n_next, pin_j):
+    """One fixed-point iteration of rows ``rows[j0:j1]``. With ``curves`` = (f_L, f_PE, f_V, cos α)
+    flat over (row, muscle) (``settings[6]`` true): the coefficients (into ``block_ap`` (2, rows,
+    M)), the residual and the stall bookkeeping (``consistency_check``); rows stalled with
+    residual > tolerance and not yet pinned are left alone, their block index written to
+    ``pin_j``; the rows iterated on are appended to ``next_rows`` from ``n_next``. Otherwise every
+    row is iterated on with ``block_ap`` as its new linearization. For each (``settings[4]`` true:
+    not the last iteration) the relaxed update and its QP, warm from ``lam`` (S, 2) (updated), else
+    by ``qp_row`` (``relax_and_solve``). Returns (n_next, number to pin).
+
+    One flat loop on purpose: a call that passes arrays costs two atomic reference-count
+    updates per array, more than the arithmetic of a row.
+    """
+    fl, fpe, fv, cos = curves
+    force, activation_out, coef_a, coef_p = state
+    residual, best, last_gain, pinned, pin_a, pin_p = bookkeeping
+    iteration, tolerance, stall_fraction, stall_window, solve_now, relaxation, check = settings
+    sample, arm_rows, target, lower, upper, knee_rows, knee_target, knee, balance_tolerance = problem
+    feasible, shortfall = out
+    active, passive = block_ap[0], block_ap[1]
+    m = fmax.size
+    ws = np.empty((_NW, 2 * m))
+    w, iw = scratch(m)
+    n_pin = 0
+    for j in range(j0, j1):
+        jb = j - j0
+        row = rows[j]
+        if check:
+            r = 0.0
+            for i in range(m):
+                c = jb * m + i
+                a = fmax[i] * fl[c] * fv[c] * cos[c]
+                a = 0.0 if a < 0.0 else a
+                p = fmax[i] * fpe[c] * cos[c]
+                active[jb, i] = a
+                passive[jb, i] = p
+                e = abs(force[row, i] - (a * activation_out[row, i] + p))
+                if i == 0 or e > r or e != e:  # NaN propagates, as np.max does
+                    r = e
+            residual[row] = r
+            if r < best[row] * (1.0 - stall_fraction):
+                best[row] = r
+                last_gain[row] = iteration
+            stalled = iteration - last_gain[row] >= stall_window
+            if stalled and r > tolerance and not pinned[row]:
+                pin_j[n_pin] = jb
+                n_pin += 1
+                continue
+            if r <= tolerance or stalled:
+                continue
+            next_rows[n_next] = row
+            n_next += 1
+        if not solve_now:
+            continue
+        # relax_and_solve: the under-relaxed linearization, the pinned muscles held
+        if relaxation > 0.0:
+            for i in range(m):
+                coef_a[row, i] += relaxation * (active[jb, i] - coef_a[row, i])
+                coef_p[row, i] += relaxation * (passive[jb, i] - coef_p[row, i])
+        if pinned[row]:
+            for i in range(m):
+                if np.isfinite(pin_a[row, i]):
+                    coef_a[row, i] = pin_a[row, i]
+                if np.isfinite(pin_p[row, i]):
+                    coef_p[row, i] = pin_p[row, i]
+        # the row's QP as qp_row loads it
+        s = sample[row]
+        sp = 0.0
+        skp = 0.0
+        for i in range(m):
+            ws[_C, i] = arm_rows[s, i] * coef_a[row, i]
+            sp += arm_rows[s, i] * coef_p[row, i]
+            ws[_D, i] = knee_rows[s, i] * coef_a[row, i]
+            skp += knee_rows[s, i] * coef_p[row, i]
+            ws[_LO, i] = lower[row, i]
+            ws[_HI, i] = upper[row, i]
+        b = target[row] - sp
+        bk = knee_target[s] - skp
+        l2 = np.nan
+        if knee:
+            done = lam[row, 0] == lam[row, 0]  # NaN: no certified λ last time (e.g. unreachable)
+            if done:
+                done, l1, l2 = knee_warm(ws, m, b, bk, lam[row, 0], lam[row, 1])
+            ok = True
+        else:
+            done, l1, bp = hip_warm(ws, m, b, lam[row, 0])
+            ok = abs(b - bp) <= balance_tolerance
+        if done:  # qp_row's results from the warm solve
+            hip = 0.0
+            knee_m = 0.0
+            for i in range(m):
+                a_i = ws[_A, i]
+                f = coef_a[row, i] * a_i + coef_p[row, i]
+                activation_out[row, i] = a_i
+                force[row, i] = f
+                hip += arm_rows[s, i] * f
+                knee_m += knee_rows[s, i] * f
+            hip_res = target[row] - hip
+            ok = ok and abs(hip_res) <= balance_tolerance
+            if knee:
+                ok = ok and abs(knee_target[s] - knee_m) <= balance_tolerance
+            feasible[row] = ok
+            shortfall[row] = 0.0 if ok else hip_res
+        else:
+            ok, short, _, _, _, l1, l2 = qp_row(coef_a, coef_p, arm_rows, knee_rows, row, s, target[row],
+                                                knee_target[s], knee, balance_tolerance, lower, upper, w, iw)
+            for i in range(m):
+                a_i = activation(w, i)
+                activation_out[row, i] = a_i
+                force[row, i] = coef_a[row, i] * a_i + coef_p[row, i]
+            feasible[row] = ok
+            shortfall[row] = short
+        lam[row, 0] = l1
+        lam[row, 1] = l2
+    return n_next, n_pin

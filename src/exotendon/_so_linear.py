@@ -1,0 +1,221 @@
+"""The static optimization's compliant-tendon linearization, compiled and in blocks (issue 13).
+
+:class:`SampleLinearization` evaluates :meth:`exotendon.muscle.CompliantLinearization.coefficients`
+(A = F_max f_L f_V cos α, P = F_max f_PE cos α at the fiber state of a tendon force) over rows
+(stiffness × cycle sample, muscles last) of the sweep, in blocks of cells that stay in cache: a
+compiled (numba) stage reads the forces and writes the curves' arguments, the curves are evaluated
+in place, a compiled stage writes the results. The arithmetic is the reference's, in its order,
+so the coefficients are the same bits (tests/unit/test_fiber_jit.py).
+
+:meth:`SampleLinearization.block` leaves a block's fiber state and curve values in buffers, for
+the fused fixed-point step of :mod:`exotendon._so_jit` to finish. Two paths fill them:
+
+* ``luo2022``: the curve set's arithmetic fused into the compiled stages (the basic operations
+  between the transcendental functions, which stay NumPy's ``np.log1p``, ``np.power``,
+  ``np.exp`` — the same bits as :mod:`exotendon._curve_blocks`, in fewer passes, and one
+  ``np.exp`` call for both length curves);
+* any other curve set: the evaluators of :func:`exotendon._curve_blocks.curve_blocks`.
+
+Both give the same bits (tests/unit/test_so_kernel.py).
+
+Examples
+--------
+>>> import numpy as np
+>>> from exotendon.muscle import CompliantLinearization
+>>> from exotendon.parameters import luo2022_subject
+>>> m = luo2022_subject().arrays()
+>>> lmt = (m.tendon_slack_length * 1.02 + m.optimal_fiber_length)[:, None] + np.zeros(5)
+>>> q = CompliantLinearization.at(lmt, np.zeros((4, 5)), m)
+>>> force = np.full((5, 4), 300.0)
+>>> a, p = SampleLinearization(q, 5).coefficients(force, np.arange(5), np.arange(5))
+>>> ref_a, ref_p = q.coefficients(force, np.arange(5))
+>>> bool(np.array_equal(a, ref_a) and np.array_equal(p, ref_p))
+True
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from ._curve_blocks import Luo2022Blocks, curve_blocks
+from .curves import (
+    LUO2022_FL_LENGTH_EXPONENT,
+    LUO2022_FL_SHAPE_EXPONENT,
+    LUO2022_FL_WIDTH,
+    LUO2022_PE_RATE,
+    LUO2022_PE_SCALE,
+    LUO2022_TENDON_RATE,
+    LUO2022_TENDON_SCALE,
+)
+from .muscle import MIN_FIBER_PROJECTION
+
+__all__ = ["SampleLinearization", "BLOCK_CELLS"]
+
+#: Cells (row × muscle) per block: 2¹⁴ cells = 128 kB per buffer, so a block's buffers stay in
+#: the 2nd-level cache (the values do not depend on it).
+BLOCK_CELLS = 2 ** 14
+_J = dict(cache=True, error_model="numpy")
+
+
+@njit(inline="always", **_J)
+def _slack(x):
+    """np.maximum(x, 0.0): a tendon cannot push (NaN stays NaN, −0 → +0)."""
+    return x if x > 0.0 or x != x else 0.0
+
+
+@njit(inline="always", **_J)
+def _hypot(x, h):
+    """sqrt(x² + h²) as np.hypot (the same bits): |x| exactly where h = 0 (no pennation)."""
+    return abs(x) if h == 0.0 else math.hypot(x, h)
+
+
+@njit(**_J)
+def _sample_force(force, rows, j0, j1, fmax, scale, out):
+    """max(F / F_max, 0) / ``scale`` of rows ``rows[j0:j1]`` of ``force`` (S, M), flat in ``out``
+    (``scale`` = 1: the normalized force; luo2022's 0.2: the argument of its log1p)."""
+    m = force.shape[1]
+    c = 0
+    for j in range(j0, j1):
+        r = rows[j]
+        for i in range(m):
+            f = _slack(force[r, i] / fmax[i])
+            out[c] = f if scale == 1.0 else f / scale
+            c += 1
+
+
+@njit(**_J)
+def _sample_geometry(rows, j0, j1, sample, lmt, vmt, ls, l0, height, strain_scale, strain_c, rate, pennate, vmax,
+                     fv_table, lnorm_b, cos_b, v_b, pe_b):
+    """l̃, cos α of rows ``rows[j0:j1]`` from the curve strains ``strain_c`` / ``rate`` (ε = strain
+    / strain scale), into ``v_b`` ṽ_qs = −cos α V_MT / V_max (pennation) or f_V(ṽ_qs) from
+    ``fv_table``; with ``pe_b`` of non-zero size, luo2022's f_PE exp argument 5.31 (max(l̃, 1) − 1)."""
+    m = lmt.shape[1]
+    luo = pe_b.size > 0
+    c = 0
+    for j in range(j0, j1):
+        s = sample[rows[j]]
+        for i in range(m):
+            strain = strain_c[c] / rate if luo else strain_c[c]
+            x = lmt[s, i] - ls[i] * (1.0 + strain / strain_scale[i])
+            x_min = MIN_FIBER_PROJECTION * l0[i]
+            if x < x_min:
+                x = x_min
+            lm = _hypot(x, height[i])
+            cos_a = x / lm
+            cos_b[c] = cos_a
+            lnorm = lm / l0[i]
+            lnorm_b[c] = lnorm
+            v_b[c] = -cos_a * vmt[s, i] / vmax[i] if pennate else fv_table[s, i]
+            if luo:
+                pe_b[c] = LUO2022_PE_RATE * (max(lnorm, 1.0) - 1.0)
+            c += 1
+
+
+@njit(**_J)
+def _luo_fl_middle(u):
+    """|(l̃^0.87 − 1) / 0.39| in place (luo2022's f_L between its two powers)."""
+    for c in range(u.size):
+        u[c] = abs((u[c] - 1.0) / LUO2022_FL_WIDTH)
+
+
+@njit(**_J)
+def _luo_fl_negate(u):
+    for c in range(u.size):
+        u[c] = -u[c]
+
+
+@njit(**_J)
+def _luo_pe_finish(lnorm, e):
+    """luo2022's f_PE = 0.0238 e where l̃ > 1, else 0 (the step at l̃ = 1), in place of ``e``."""
+    for c in range(e.size):
+        e[c] = LUO2022_PE_SCALE * e[c] if lnorm[c] > 1.0 else 0.0
+
+
+@njit(**_J)
+def _sample_finish(j0, j1, fmax, fl_b, fpe_b, fv_b, cos_b, active, passive):
+    """A = max(F_max f_L f_V cos α, 0), P = F_max f_PE cos α into rows j0:j1 of ``active``, ``passive``."""
+    m = fmax.size
+    c = 0
+    for j in range(j0, j1):
+        for i in range(m):
+            a = fmax[i] * fl_b[c] * fv_b[c] * cos_b[c]
+            active[j, i] = 0.0 if a < 0.0 else a
+            passive[j, i] = fmax[i] * fpe_b[c] * cos_b[c]
+            c += 1
+
+
+class SampleLinearization:
+    """:meth:`exotendon.muscle.CompliantLinearization.coefficients`, compiled and in blocks, into
+    preallocated arrays (``lin`` is the linearization; rows are (stiffness × sample), muscles last).
+    ``fused`` (default: for luo2022) selects the luo2022 path of :meth:`block`."""
+
+    def __init__(self, lin: Any, n_rows: int, fused: bool | None = None) -> None:
+        self.lin = lin
+        self.curves = curve_blocks(lin.curves)
+        self.fused = isinstance(self.curves, Luo2022Blocks) if fused is None else bool(fused)
+        if self.fused and not isinstance(self.curves, Luo2022Blocks):
+            raise ValueError(f"fused = True needs the luo2022 curves; got {self.curves.name!r}")
+        m = lin.fmax.size
+        self.pennate = lin.force_velocity is None
+        self.fv_table = np.zeros((1, m)) if self.pennate else np.ascontiguousarray(lin.force_velocity)
+        self.block_rows = max(1, BLOCK_CELLS // m)
+        size = self.block_rows * m
+        block = np.empty((8, size))
+        self._buffers = dict(zip(("a", "lnorm", "cos", "vnorm", "fv", "fpe"), block[:6]))
+        self._buffers["e"] = block[6:].reshape(-1)  # f_L | f_PE exp arguments (luo2022: one np.exp)
+        self.active = np.empty((n_rows, m))
+        self.passive = np.empty((n_rows, m))
+        self._none = np.empty(0)
+
+    def block(self, force: np.ndarray, rows: np.ndarray, j0: int, j1: int,
+              sample: np.ndarray) -> dict[str, np.ndarray]:
+        """The fiber state and curves of rows ``rows[j0:j1]`` of ``force`` (S, M) (at most
+        :attr:`block_rows` rows), flat over (row, muscle): buffers ``lnorm``, ``cos``, ``fl``,
+        ``fpe`` and ``fv`` (overwritten by the next call)."""
+        q, m = self.lin, self.lin.fmax.size
+        cells = (j1 - j0) * m
+        buf = self._buffers
+        a, e = buf["a"][:cells], buf["e"]
+        lnorm, cos, vnorm = buf["lnorm"][:cells], buf["cos"][:cells], buf["vnorm"][:cells]
+        fl = e[:cells]
+        if self.fused:  # luo2022 (Luo2022Blocks' operations, in its order, fewer passes)
+            pe = e[cells:2 * cells]
+            _sample_force(force, rows, j0, j1, q.fmax, LUO2022_TENDON_SCALE, a)
+            np.log1p(a, out=a)
+            _sample_geometry(rows, j0, j1, sample, q.lmt, q.mtu_velocity, q.ls, q.l0, q.height, q.strain_scale, a,
+                             LUO2022_TENDON_RATE, self.pennate, q.vmax, self.fv_table, lnorm, cos, vnorm, pe)
+            np.power(lnorm, LUO2022_FL_LENGTH_EXPONENT, out=fl)
+            _luo_fl_middle(fl)
+            np.power(fl, LUO2022_FL_SHAPE_EXPONENT, out=fl)
+            _luo_fl_negate(fl)
+            np.exp(e[:2 * cells], out=e[:2 * cells])
+            _luo_pe_finish(lnorm, pe)
+            fpe = pe
+        else:
+            b = buf["fpe"][:cells]
+            _sample_force(force, rows, j0, j1, q.fmax, 1.0, a)
+            self.curves.tendon_force_length_inverse(a, b)
+            _sample_geometry(rows, j0, j1, sample, q.lmt, q.mtu_velocity, q.ls, q.l0, q.height, q.strain_scale, b,
+                             1.0, self.pennate, q.vmax, self.fv_table, lnorm, cos, vnorm, self._none)
+            self.curves.active_force_length(lnorm, fl)
+            fpe = self.curves.passive_force_length(lnorm, buf["fpe"][:cells])
+        fv = vnorm
+        if self.pennate:
+            fv = self.curves.force_velocity(vnorm, buf["fv"][:cells])
+        return {"lnorm": lnorm, "cos": cos, "fl": fl, "fpe": fpe, "fv": fv}
+
+    def coefficients(self, force: np.ndarray, rows: np.ndarray, sample: np.ndarray,
+                     out: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(A, P) [N] of rows ``rows`` of ``force`` (S, M) at cycle samples ``sample[rows]``, shape
+        (len(rows), M): into ``out``, or views of the instance's arrays (overwritten by the next call)."""
+        q = self.lin
+        active, passive = (self.active[:rows.size], self.passive[:rows.size]) if out is None else out
+        for j0 in range(0, rows.size, self.block_rows):
+            j1 = min(j0 + self.block_rows, rows.size)
+            b = self.block(force, rows, j0, j1, sample)
+            _sample_finish(j0, j1, q.fmax, b["fl"], b["fpe"], b["fv"], b["cos"], active, passive)
+        return active, passive
