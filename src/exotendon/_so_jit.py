@@ -35,7 +35,7 @@ from numba import njit
 
 from ._qp_jit import NEWTON_ACCEPT, NEWTON_REGULARIZATION, activation, qp_row, scratch
 
-__all__ = ["WARM_ITERATIONS", "hip_warm", "knee_warm", "step_block"]
+__all__ = ["WARM_ITERATIONS", "hip_warm", "hip_beyond", "knee_warm", "step_block"]
 
 #: Dual Newton iterations from the previous λ (hip + knee) before the cold solve takes over (a
 #: numerical choice; a converged warm Newton is exact whatever the count).
@@ -123,6 +123,29 @@ def hip_warm(ws, m, b, guess):
     for i in range(m):
         ws[_A, i] = _clip(lam * ws[_C, i], ws[_LO, i], ws[_HI, i])
     return True, lam, b
+
+
+@njit(**_J)
+def hip_beyond(ws, m, b1, tolerance):
+    """The hip + knee QP of the loaded ``ws`` when the hip target ``b1`` is beyond the reachable
+    hip range by more than 2 ``tolerance`` and no muscle's hip coefficient is 0: the hip-priority
+    projection moves it to the range's end, which is then a single vertex of the zonotope, every
+    muscle at the bound that extends the hip moment that way (``ws[_A]``), whatever the knee
+    target. Returns (solved, NaN, NaN): no multipliers certify an unreachable target."""
+    x_lo = 0.0
+    x_hi = 0.0
+    for i in range(m):
+        ci = ws[_C, i]
+        if ci == 0.0 or ci != ci:
+            return False, np.nan, np.nan
+        x_lo += min(ci * ws[_LO, i], ci * ws[_HI, i])
+        x_hi += max(ci * ws[_LO, i], ci * ws[_HI, i])
+    upper = b1 - x_hi > 2.0 * tolerance
+    if not (upper or x_lo - b1 > 2.0 * tolerance):
+        return False, np.nan, np.nan
+    for i in range(m):
+        ws[_A, i] = ws[_HI, i] if (ws[_C, i] > 0.0) == upper else ws[_LO, i]
+    return True, np.nan, np.nan
 
 
 @njit(inline="always", **_J)
@@ -271,10 +294,10 @@ def step_block(rows, j0, j1, curves, fmax, state, bookkeeping, settings, problem
         bk = knee_target[s] - skp
         l2 = np.nan
         if knee:
-            done = lam[row, 0] == lam[row, 0]  # NaN: no certified λ last time (e.g. unreachable)
-            if done:
+            done, l1, l2 = hip_beyond(ws, m, b, balance_tolerance)
+            ok = not done
+            if not done and lam[row, 0] == lam[row, 0]:  # NaN: no certified λ last time
                 done, l1, l2 = knee_warm(ws, m, b, bk, lam[row, 0], lam[row, 1])
-            ok = True
         else:
             done, l1, bp = hip_warm(ws, m, b, lam[row, 0])
             ok = abs(b - bp) <= balance_tolerance

@@ -105,7 +105,8 @@ def _sample_geometry(rows, j0, j1, sample, lmt, vmt, ls, l0, height, strain_scal
             if x < x_min:
                 x = x_min
             lm = _hypot(x, height[i])
-            cos_a = x / lm
+            # x / lm: exactly 1 where lm = |x| = x > 0 (no pennation; NaN stays NaN), a division saved
+            cos_a = x / lm if height[i] != 0.0 or x != x else 1.0
             cos_b[c] = cos_a
             lnorm = lm / l0[i]
             lnorm_b[c] = lnorm
