@@ -35,7 +35,7 @@ from numba import njit
 
 from ._qp_jit import NEWTON_ACCEPT, NEWTON_REGULARIZATION, activation, qp_row, scratch
 
-__all__ = ["WARM_ITERATIONS", "hip_warm", "hip_beyond", "knee_warm", "step_block"]
+__all__ = ["WARM_ITERATIONS", "hip_warm", "hip_beyond", "knee_warm", "step_block", "scatter", "in_bounds"]
 
 #: Dual Newton iterations from the previous λ (hip + knee) before the cold solve takes over (a
 #: numerical choice; a converged warm Newton is exact whatever the count).
@@ -59,7 +59,7 @@ def _g(ws, m, x):
     return g
 
 
-@njit(**_J)
+@njit(inline="always", **_J)
 def hip_warm(ws, m, b, guess):
     """The hip-only QP min Σ a² s.t. Σ c a = b, lo ≤ a ≤ hi of the loaded ``ws`` from the
     multiplier ``guess`` (NaN: none). Returns (solved, λ, b'): when ``solved``, ``ws[_A]`` holds
@@ -125,7 +125,7 @@ def hip_warm(ws, m, b, guess):
     return True, lam, b
 
 
-@njit(**_J)
+@njit(inline="always", **_J)
 def hip_beyond(ws, m, b1, tolerance):
     """The hip + knee QP of the loaded ``ws`` when the hip target ``b1`` is beyond the reachable
     hip range by more than 2 ``tolerance`` and no muscle's hip coefficient is 0: the hip-priority
@@ -161,7 +161,7 @@ def _pinv2(g11, g12, g22):
     return 0.0, 0.0, 0.0
 
 
-@njit(**_J)
+@njit(inline="always", **_J)
 def knee_warm(ws, m, b1, b2, l1, l2):
     """The hip + knee QP (Σ c a = b1, Σ d a = b2) of the loaded ``ws`` by the dual Newton of
     ``qp_row`` from (``l1``, ``l2``), at most :data:`WARM_ITERATIONS` steps, accepted at its
@@ -329,3 +329,39 @@ def step_block(rows, j0, j1, curves, fmax, state, bookkeeping, settings, problem
         lam[row, 0] = l1
         lam[row, 1] = l2
     return n_next, n_pin
+
+
+@njit(**_J)
+def scatter(source, force, activation_rows, arm, flags, values, out, flag_out, value_out):
+    """The sweep's arrays from the distinct rows: row ``source[r · n + s]`` of ``force`` and
+    ``activation_rows`` (S, M) is stiffness r, sample s. Writes ``out`` (3, K, M, N) = (force, QP
+    activation, hip moment = ``arm`` (M, N) × force) and the (K, N) gathers of the (S,) arrays
+    ``flags`` (bool) into ``flag_out`` and ``values`` (V, S) into ``value_out`` (V, K, N)."""
+    _, k, m, n = out.shape
+    for r in range(k):
+        for i in range(m):
+            for s in range(n):
+                src = source[r * n + s]
+                f = force[src, i]
+                out[0, r, i, s] = f
+                out[1, r, i, s] = activation_rows[src, i]
+                out[2, r, i, s] = arm[i, s] * f
+        for s in range(n):
+            src = source[r * n + s]
+            flag_out[r, s] = flags[src]
+            for v in range(values.shape[0]):
+                value_out[v, r, s] = values[v, src]
+
+
+@njit(**_J)
+def in_bounds(activation, tolerance):
+    """(K, N): every muscle's activation (K, M, N) within [−tol, 1 + tol] (NaN: False)."""
+    k, m, n = activation.shape
+    out = np.ones((k, n), dtype=np.bool_)
+    for r in range(k):
+        for i in range(m):
+            for s in range(n):
+                a = activation[r, i, s]
+                if not (a >= -tolerance and a <= 1.0 + tolerance):
+                    out[r, s] = False
+    return out

@@ -117,6 +117,35 @@ def _sample_geometry(rows, j0, j1, sample, lmt, vmt, ls, l0, height, strain_scal
 
 
 @njit(**_J)
+def _luo_gather(force, rows, j0, j1, sample, fmax, lmt, fv_table, out, lmt_b, v_b):
+    """luo2022 without pennation, stage 1 of rows ``rows[j0:j1]``: max(F / F_max, 0) / 0.2 (its
+    log1p argument) and the cell's L_MT and quasi-static f_V, flat."""
+    m = force.shape[1]
+    c = 0
+    for j in range(j0, j1):
+        r = rows[j]
+        s = sample[r]
+        for i in range(m):
+            out[c] = _slack(force[r, i] / fmax[i]) / LUO2022_TENDON_SCALE
+            lmt_b[c] = lmt[s, i]
+            v_b[c] = fv_table[s, i]
+            c += 1
+
+
+@njit(**_J)
+def _luo_geometry(log1p_b, lmt_b, ls, strain_scale, x_min, l0, lnorm_b, cos_b, pe_b):
+    """luo2022 without pennation: :func:`_sample_geometry`'s arithmetic on flat cells (per-cell
+    parameters tiled), a loop the compiler vectorizes: L_M = |x| = x > 0, so cos α = x / x = 1."""
+    for c in range(log1p_b.size):
+        x = lmt_b[c] - ls[c] * (1.0 + log1p_b[c] / LUO2022_TENDON_RATE / strain_scale[c])
+        x = x_min[c] if x < x_min[c] else x
+        lnorm = x / l0[c]
+        lnorm_b[c] = lnorm
+        cos_b[c] = 1.0 if x == x else x
+        pe_b[c] = LUO2022_PE_RATE * (max(lnorm, 1.0) - 1.0)
+
+
+@njit(**_J)
 def _luo_fl_middle(u):
     """|(l̃^0.87 − 1) / 0.39| in place (luo2022's f_L between its two powers)."""
     for c in range(u.size):
@@ -171,6 +200,9 @@ class SampleLinearization:
         self.active = np.empty((n_rows, m))
         self.passive = np.empty((n_rows, m))
         self._none = np.empty(0)
+        # per-cell parameters of the flat luo2022 geometry: L_s, strain scale, the clamp, l0
+        self._tiles = np.tile(np.array([lin.ls, lin.strain_scale, MIN_FIBER_PROJECTION * lin.l0, lin.l0]),
+                              (1, self.block_rows))
 
     def block(self, force: np.ndarray, rows: np.ndarray, j0: int, j1: int,
               sample: np.ndarray) -> dict[str, np.ndarray]:
@@ -185,10 +217,17 @@ class SampleLinearization:
         fl = e[:cells]
         if self.fused:  # luo2022 (Luo2022Blocks' operations, in its order, fewer passes)
             pe = e[cells:2 * cells]
-            _sample_force(force, rows, j0, j1, q.fmax, LUO2022_TENDON_SCALE, a)
-            np.log1p(a, out=a)
-            _sample_geometry(rows, j0, j1, sample, q.lmt, q.mtu_velocity, q.ls, q.l0, q.height, q.strain_scale, a,
-                             LUO2022_TENDON_RATE, self.pennate, q.vmax, self.fv_table, lnorm, cos, vnorm, pe)
+            if self.pennate:
+                _sample_force(force, rows, j0, j1, q.fmax, LUO2022_TENDON_SCALE, a)
+                np.log1p(a, out=a)
+                _sample_geometry(rows, j0, j1, sample, q.lmt, q.mtu_velocity, q.ls, q.l0, q.height, q.strain_scale,
+                                 a, LUO2022_TENDON_RATE, self.pennate, q.vmax, self.fv_table, lnorm, cos, vnorm, pe)
+            else:
+                lmt_b = buf["fpe"][:cells]
+                _luo_gather(force, rows, j0, j1, sample, q.fmax, q.lmt, self.fv_table, a, lmt_b, vnorm)
+                np.log1p(a, out=a)
+                t = self._tiles
+                _luo_geometry(a, lmt_b, t[0][:cells], t[1][:cells], t[2][:cells], t[3][:cells], lnorm, cos, pe)
             np.power(lnorm, LUO2022_FL_LENGTH_EXPONENT, out=fl)
             _luo_fl_middle(fl)
             np.power(fl, LUO2022_FL_SHAPE_EXPONENT, out=fl)

@@ -546,27 +546,27 @@ def static_optimization_kernel(
                 # the inverse dynamics at the final forces is the last share of the stage
                 report("fiber state", 0.9 * iterations / max_iterations)
                 rows = kept[:n_kept].copy()
-    force, activation, feasible, shortfall, residual = (
-        x[source] for x in (force, activation, feasible, shortfall, residual)
-    )
-    force_kmn = np.moveaxis(force.reshape(k, n, n_m), -1, -2)
+    # the distinct rows copied to every stiffness × sample, (K, M, N) and (K, N), compiled
+    # (one allocation for the three (K, M, N) arrays: huge pages, as FiberPass.state)
+    out, values, qp_feasible = np.empty((3, k, n_m, n)), np.empty((2, k, n)), np.empty((k, n), dtype=bool)
+    _so.scatter(source, force, activation, model.arm_hip, feasible, np.stack([shortfall, residual]), out,
+                qp_feasible, values)
+    (force_kmn, qp_activation, moment), (shortfall, residual) = out, values
     state = inverse(model, force_kmn)
     report("fiber state", 1.0)
     # feasible = the moment balances (QP, to BALANCE_TOLERANCE) AND the reported activation (the
     # compliant inverse at the QP's forces) is in [0, 1] to ACTIVATION_TOLERANCE
-    a = state.activation
-    in_bounds = np.all((a >= -ACTIVATION_TOLERANCE) & (a <= 1.0 + ACTIVATION_TOLERANCE), axis=-2)
-    converged = residual.reshape(k, n) <= tolerance
+    in_bounds = _so.in_bounds(state.activation, ACTIVATION_TOLERANCE)
     return {
-        "moment": model.arm_hip * force_kmn,
+        "moment": moment,
         "force": force_kmn,
         "state": state,
-        "feasible": feasible.reshape(k, n) & in_bounds,
-        "converged": converged,
-        "shortfall": shortfall.reshape(k, n),
-        "residual": residual.reshape(k, n).max(axis=-1),
-        "sample_residual": residual.reshape(k, n),
+        "feasible": qp_feasible & in_bounds,
+        "converged": residual <= tolerance,
+        "shortfall": shortfall,
+        "residual": residual.max(axis=-1),
+        "sample_residual": residual,
         "iterations": iterations,
         "branch": None,
-        "qp_activation": np.moveaxis(activation.reshape(k, n, n_m), -1, -2),
+        "qp_activation": qp_activation,
     }
