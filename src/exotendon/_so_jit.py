@@ -35,7 +35,7 @@ from numba import njit
 
 from ._qp_jit import NEWTON_ACCEPT, NEWTON_REGULARIZATION, activation, qp_row, scratch
 
-__all__ = ["WARM_ITERATIONS", "hip_warm", "hip_beyond", "knee_warm", "step_block", "scatter", "in_bounds"]
+__all__ = ["WARM_ITERATIONS", "hip_warm", "hip_beyond", "knee_warm", "step_block", "scatter", "scatter_state", "in_bounds"]
 
 #: Dual Newton iterations from the previous λ (hip + knee) before the cold solve takes over (a
 #: numerical choice; a converged warm Newton is exact whatever the count).
@@ -213,28 +213,30 @@ def knee_warm(ws, m, b1, b2, l1, l2):
 
 
 @njit(**_J)
-def step_block(rows, j0, j1, curves, fmax, state, bookkeeping, settings, problem, lam, out, block_ap, next_rows,
-               n_next, pin_j):
-    """One fixed-point iteration of rows ``rows[j0:j1]``. With ``curves`` = (f_L, f_PE, f_V, cos α)
-    flat over (row, muscle) (``settings[6]`` true): the coefficients (into ``block_ap`` (2, rows,
-    M)), the residual and the stall bookkeeping (``consistency_check``); rows stalled with
-    residual > tolerance and not yet pinned are left alone, their block index written to
-    ``pin_j``; the rows iterated on are appended to ``next_rows`` from ``n_next``. Otherwise every
-    row is iterated on with ``block_ap`` as its new linearization. For each (``settings[4]`` true:
-    not the last iteration) the relaxed update and its QP, warm from ``lam`` (S, 2) (updated), else
-    by ``qp_row`` (``relax_and_solve``). Returns (n_next, number to pin).
+def step_block(rows, j0, j1, block, state, bookkeeping, settings, problem, lam, out, block_ap, next_rows,
+               n_next, pin_j, store):
+    """One fixed-point iteration of rows ``rows[j0:j1]``. With ``block`` = (A, P, L_T, L_M, cos α,
+    f_L, f_PE) of the rows' new linearization, flat over (row, muscle) (``settings[6]`` true):
+    the residual and the stall bookkeeping (``consistency_check``); rows stalled with residual >
+    tolerance and not yet pinned are left alone, their block index written to ``pin_j``; the
+    rows iterated on are appended to ``next_rows`` from ``n_next``; the others' fiber state (the
+    last five of ``block``) is kept in ``store`` (5, S, M) (if not empty): it is the state at
+    their final forces. Otherwise every row is iterated on with ``block_ap`` (2, rows, M) as its
+    new linearization. For each (``settings[4]`` true: not the last iteration) the relaxed
+    update and its QP, warm from ``lam`` (S, 2) (updated), else by ``qp_row``
+    (``relax_and_solve``). Returns (n_next, number to pin).
 
     One flat loop on purpose: a call that passes arrays costs two atomic reference-count
     updates per array, more than the arithmetic of a row.
     """
-    fl, fpe, fv, cos = curves
     force, activation_out, coef_a, coef_p = state
     residual, best, last_gain, pinned, pin_a, pin_p = bookkeeping
     iteration, tolerance, stall_fraction, stall_window, solve_now, relaxation, check = settings
     sample, arm_rows, target, lower, upper, knee_rows, knee_target, knee, balance_tolerance = problem
     feasible, shortfall = out
     active, passive = block_ap[0], block_ap[1]
-    m = fmax.size
+    m = coef_a.shape[1]
+    keep_state = store.shape[0] > 0
     ws = np.empty((_NW, 2 * m))
     w, iw = scratch(m)
     n_pin = 0
@@ -245,9 +247,8 @@ def step_block(rows, j0, j1, curves, fmax, state, bookkeeping, settings, problem
             r = 0.0
             for i in range(m):
                 c = jb * m + i
-                a = fmax[i] * fl[c] * fv[c] * cos[c]
-                a = 0.0 if a < 0.0 else a
-                p = fmax[i] * fpe[c] * cos[c]
+                a = block[0][c]
+                p = block[1][c]
                 active[jb, i] = a
                 passive[jb, i] = p
                 e = abs(force[row, i] - (a * activation_out[row, i] + p))
@@ -258,11 +259,17 @@ def step_block(rows, j0, j1, curves, fmax, state, bookkeeping, settings, problem
                 best[row] = r
                 last_gain[row] = iteration
             stalled = iteration - last_gain[row] >= stall_window
-            if stalled and r > tolerance and not pinned[row]:
+            pin = stalled and r > tolerance and not pinned[row]
+            go_on = not (pin or r <= tolerance or stalled)
+            if keep_state and not (go_on and solve_now):  # its final linearization (if pinned: a later one)
+                for v in range(5):
+                    for i in range(m):
+                        store[v, row, i] = block[2 + v][jb * m + i]
+            if pin:
                 pin_j[n_pin] = jb
                 n_pin += 1
                 continue
-            if r <= tolerance or stalled:
+            if not go_on:
                 continue
             next_rows[n_next] = row
             n_next += 1
@@ -365,3 +372,14 @@ def in_bounds(activation, tolerance):
                 if not (a >= -tolerance and a <= 1.0 + tolerance):
                     out[r, s] = False
     return out
+
+
+@njit(**_J)
+def scatter_state(source, store, out):
+    """``out`` (V, K, M, N) from the distinct rows' ``store`` (V, S, M), as :func:`scatter`."""
+    n_v, k, m, n = out.shape
+    for v in range(n_v):
+        for r in range(k):
+            for i in range(m):
+                for s in range(n):
+                    out[v, r, i, s] = store[v, source[r * n + s], i]

@@ -53,7 +53,7 @@ from .curves import (
 )
 from .muscle import MIN_FIBER_PROJECTION
 
-__all__ = ["SampleLinearization", "BLOCK_CELLS"]
+__all__ = ["SampleLinearization", "StoredFiberState", "FIBER_BLOCK", "BLOCK_CELLS"]
 
 #: Cells (row × muscle) per block: 2¹⁴ cells = 128 kB per buffer, so a block's buffers stay in
 #: the 2nd-level cache (the values do not depend on it).
@@ -133,16 +133,30 @@ def _luo_gather(force, rows, j0, j1, sample, fmax, lmt, fv_table, out, lmt_b, v_
 
 
 @njit(**_J)
-def _luo_geometry(log1p_b, lmt_b, ls, strain_scale, x_min, l0, lnorm_b, cos_b, pe_b):
+def _luo_geometry(log1p_b, lmt_b, ls, strain_scale, x_min, l0, lt_b, lm_b, lnorm_b, cos_b, pe_b):
     """luo2022 without pennation: :func:`_sample_geometry`'s arithmetic on flat cells (per-cell
-    parameters tiled), a loop the compiler vectorizes: L_M = |x| = x > 0, so cos α = x / x = 1."""
+    parameters tiled), a loop the compiler vectorizes: L_M = |x| = x > 0, so cos α = x / x = 1.
+    Also L_T and L_M (``exotendon._fiber_jit``'s ``_geometry``, the same bits)."""
     for c in range(log1p_b.size):
-        x = lmt_b[c] - ls[c] * (1.0 + log1p_b[c] / LUO2022_TENDON_RATE / strain_scale[c])
+        lt = ls[c] * (1.0 + log1p_b[c] / LUO2022_TENDON_RATE / strain_scale[c])
+        x = lmt_b[c] - lt
         x = x_min[c] if x < x_min[c] else x
         lnorm = x / l0[c]
+        lt_b[c] = lt
+        lm_b[c] = x
         lnorm_b[c] = lnorm
         cos_b[c] = 1.0 if x == x else x
         pe_b[c] = LUO2022_PE_RATE * (max(lnorm, 1.0) - 1.0)
+
+
+@njit(**_J)
+def _flat_finish(fmax, fl_b, fpe_b, fv_b, cos_b, active, passive):
+    """:func:`_sample_finish` on flat cells (``fmax`` tiled): A = max(F_max f_L f_V cos α, 0),
+    P = F_max f_PE cos α."""
+    for c in range(active.size):
+        a = fmax[c] * fl_b[c] * fv_b[c] * cos_b[c]
+        active[c] = 0.0 if a < 0.0 else a
+        passive[c] = fmax[c] * fpe_b[c] * cos_b[c]
 
 
 @njit(**_J)
@@ -165,19 +179,6 @@ def _luo_pe_finish(lnorm, e):
         e[c] = LUO2022_PE_SCALE * e[c] if lnorm[c] > 1.0 else 0.0
 
 
-@njit(**_J)
-def _sample_finish(j0, j1, fmax, fl_b, fpe_b, fv_b, cos_b, active, passive):
-    """A = max(F_max f_L f_V cos α, 0), P = F_max f_PE cos α into rows j0:j1 of ``active``, ``passive``."""
-    m = fmax.size
-    c = 0
-    for j in range(j0, j1):
-        for i in range(m):
-            a = fmax[i] * fl_b[c] * fv_b[c] * cos_b[c]
-            active[j, i] = 0.0 if a < 0.0 else a
-            passive[j, i] = fmax[i] * fpe_b[c] * cos_b[c]
-            c += 1
-
-
 class SampleLinearization:
     """:meth:`exotendon.muscle.CompliantLinearization.coefficients`, compiled and in blocks, into
     preallocated arrays (``lin`` is the linearization; rows are (stiffness × sample), muscles last).
@@ -194,21 +195,24 @@ class SampleLinearization:
         self.fv_table = np.zeros((1, m)) if self.pennate else np.ascontiguousarray(lin.force_velocity)
         self.block_rows = max(1, BLOCK_CELLS // m)
         size = self.block_rows * m
-        block = np.empty((8, size))
-        self._buffers = dict(zip(("a", "lnorm", "cos", "vnorm", "fv", "fpe"), block[:6]))
-        self._buffers["e"] = block[6:].reshape(-1)  # f_L | f_PE exp arguments (luo2022: one np.exp)
+        block = np.empty((12, size))
+        self._buffers = dict(zip(("a", "lnorm", "cos", "vnorm", "fv", "fpe", "A", "P", "lt", "lm"), block[:10]))
+        self._buffers["e"] = block[10:].reshape(-1)  # f_L | f_PE exp arguments (luo2022: one np.exp)
+        #: :meth:`block` also leaves L_T and L_M (the flat luo2022 path without pennation)
+        self.lengths = self.fused and not self.pennate
         self.active = np.empty((n_rows, m))
         self.passive = np.empty((n_rows, m))
         self._none = np.empty(0)
         # per-cell parameters of the flat luo2022 geometry: L_s, strain scale, the clamp, l0
-        self._tiles = np.tile(np.array([lin.ls, lin.strain_scale, MIN_FIBER_PROJECTION * lin.l0, lin.l0]),
+        self._tiles = np.tile(np.array([lin.ls, lin.strain_scale, MIN_FIBER_PROJECTION * lin.l0, lin.l0, lin.fmax]),
                               (1, self.block_rows))
 
     def block(self, force: np.ndarray, rows: np.ndarray, j0: int, j1: int,
               sample: np.ndarray) -> dict[str, np.ndarray]:
-        """The fiber state and curves of rows ``rows[j0:j1]`` of ``force`` (S, M) (at most
-        :attr:`block_rows` rows), flat over (row, muscle): buffers ``lnorm``, ``cos``, ``fl``,
-        ``fpe`` and ``fv`` (overwritten by the next call)."""
+        """The fiber state, curves and coefficients of rows ``rows[j0:j1]`` of ``force`` (S, M) (at
+        most :attr:`block_rows` rows), flat over (row, muscle): buffers ``lnorm``, ``cos``, ``fl``,
+        ``fpe``, ``fv``, ``active``, ``passive`` and (where :attr:`lengths`) ``lt``, ``lm``
+        (overwritten by the next call)."""
         q, m = self.lin, self.lin.fmax.size
         cells = (j1 - j0) * m
         buf = self._buffers
@@ -227,7 +231,8 @@ class SampleLinearization:
                 _luo_gather(force, rows, j0, j1, sample, q.fmax, q.lmt, self.fv_table, a, lmt_b, vnorm)
                 np.log1p(a, out=a)
                 t = self._tiles
-                _luo_geometry(a, lmt_b, t[0][:cells], t[1][:cells], t[2][:cells], t[3][:cells], lnorm, cos, pe)
+                _luo_geometry(a, lmt_b, t[0][:cells], t[1][:cells], t[2][:cells], t[3][:cells], buf["lt"][:cells],
+                              buf["lm"][:cells], lnorm, cos, pe)
             np.power(lnorm, LUO2022_FL_LENGTH_EXPONENT, out=fl)
             _luo_fl_middle(fl)
             np.power(fl, LUO2022_FL_SHAPE_EXPONENT, out=fl)
@@ -246,16 +251,36 @@ class SampleLinearization:
         fv = vnorm
         if self.pennate:
             fv = self.curves.force_velocity(vnorm, buf["fv"][:cells])
-        return {"lnorm": lnorm, "cos": cos, "fl": fl, "fpe": fpe, "fv": fv}
+        active, passive = buf["A"][:cells], buf["P"][:cells]
+        _flat_finish(self._tiles[4][:cells], fl, fpe, fv, cos, active, passive)
+        return {"lnorm": lnorm, "cos": cos, "fl": fl, "fpe": fpe, "fv": fv, "active": active, "passive": passive,
+                "lt": buf["lt"][:cells], "lm": buf["lm"][:cells]}
 
     def coefficients(self, force: np.ndarray, rows: np.ndarray, sample: np.ndarray,
                      out: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(A, P) [N] of rows ``rows`` of ``force`` (S, M) at cycle samples ``sample[rows]``, shape
         (len(rows), M): into ``out``, or views of the instance's arrays (overwritten by the next call)."""
-        q = self.lin
         active, passive = (self.active[:rows.size], self.passive[:rows.size]) if out is None else out
         for j0 in range(0, rows.size, self.block_rows):
             j1 = min(j0 + self.block_rows, rows.size)
             b = self.block(force, rows, j0, j1, sample)
-            _sample_finish(j0, j1, q.fmax, b["fl"], b["fpe"], b["fv"], b["cos"], active, passive)
+            active[j0:j1] = b["active"].reshape(j1 - j0, -1)
+            passive[j0:j1] = b["passive"].reshape(j1 - j0, -1)
         return active, passive
+
+
+#: The keys of :meth:`SampleLinearization.block` that the fused step reads, in its order.
+FIBER_BLOCK = ("active", "passive", "lt", "lm", "cos", "fl", "fpe")
+
+
+class StoredFiberState:
+    """A fiber state already evaluated at the forces of a (K, M, N) block, in the form
+    :meth:`exotendon._fiber_jit.FiberPass.state` takes as ``memo``: flat (K·M·N) arrays ``lt``,
+    ``lm``, ``cos``, ``fl``, ``fpe`` [m, m, 1, 1, 1] (the last five of :data:`FIBER_BLOCK`), from
+    ``cells`` (5, K, M, N); :meth:`refresh` has nothing to recompute."""
+
+    def __init__(self, cells: np.ndarray) -> None:
+        self.lt, self.lm, self.cos, self.fl, self.fpe = (c.reshape(-1) for c in cells)
+
+    def refresh(self, force: np.ndarray, rows: np.ndarray) -> None:
+        """Nothing: the state is at the forces it is used with."""

@@ -18,6 +18,7 @@ import xarray as xr
 
 from . import _fiber_jit as _fiber
 from . import _so_jit as _so
+from ._so_linear import FIBER_BLOCK, StoredFiberState
 from . import _sweep_jit as _jit
 from . import geometry as _geometry
 from . import muscle as _muscle
@@ -480,13 +481,13 @@ def static_optimization_kernel(
     book = (residual, best, last_gain, pinned, pin_a, pin_p)
     problem = (sample, arm_rows, target, lower, upper, knee_rows, knee_target, knee_balance, BALANCE_TOLERANCE)
     none = np.empty(0)
+    store = no_store = np.empty((0, 1, 1))
 
     def solve(rows: np.ndarray, linearization: np.ndarray, relaxation: float) -> None:
         # compiled: relax towards the new linearization (2, rows, M), solve each row's QP (warm from
         # its last multipliers), write its forces (issue 13)
-        _so.step_block(rows, 0, rows.size, (none, none, none, none), fmax, state, book,
-                       (0, 0.0, 0.0, 0, True, relaxation, False), problem, lam, (feasible, shortfall), linearization,
-                       rows, 0, rows)
+        _so.step_block(rows, 0, rows.size, (none,) * 7, state, book, (0, 0.0, 0.0, 0, True, relaxation, False),
+                       problem, lam, (feasible, shortfall), linearization, rows, 0, rows, no_store)
 
     rigid = _muscle.rigid_force_coefficients(
         model.lmt, model.vmt, model.arrays, curves=model.curves, pennation=model.pennation
@@ -495,7 +496,6 @@ def static_optimization_kernel(
     coef_p = np.ascontiguousarray(np.asarray(rigid.passive).T)[sample]
     rows = np.arange(n_rows)
     state = (force, activation, coef_a, coef_p)
-    fmax = np.ascontiguousarray(model.arrays.max_isometric_force, dtype=float)
     solve(rows, np.empty((2, 1, n_m)), 0.0)
     report("redistribution", 1.0)
     iterations = 0
@@ -508,6 +508,9 @@ def static_optimization_kernel(
         block_ap = np.empty((2, block, n_m))  # a block's new linearization (A, P)
         pin_j = np.empty(block, dtype=np.int64)
         kept = np.empty(n_rows, dtype=np.int64)
+        # the fiber state of each row at its last linearization = at its final forces, for the
+        # final inverse dynamics (luo2022 without pennation: SampleLinearization.lengths)
+        store = np.empty((5, n_rows, n_m)) if linearize.lengths else no_store
         with np.errstate(all="ignore"):
             for iterations in range(1, max_iterations + 1):
                 # per block of rows: the linearization at the current forces (its curves), then,
@@ -521,9 +524,9 @@ def static_optimization_kernel(
                 for j0 in range(0, rows.size, block):
                     j1 = min(j0 + block, rows.size)
                     b = linearize.block(force, rows, j0, j1, sample)
-                    n_kept, n_pin = _so.step_block(rows, j0, j1, (b["fl"], b["fpe"], b["fv"], b["cos"]), fmax, state,
-                                                   book, settings, problem, lam, (feasible, shortfall), block_ap,
-                                                   kept, n_kept, pin_j)
+                    n_kept, n_pin = _so.step_block(rows, j0, j1, tuple(b[key] for key in FIBER_BLOCK), state, book,
+                                                   settings, problem, lam, (feasible, shortfall), block_ap, kept,
+                                                   n_kept, pin_j, store)
                     if n_pin == 0:
                         continue
                     # rows stalled (no progress for STALL_WINDOW iterations) with a residual above
@@ -552,7 +555,13 @@ def static_optimization_kernel(
     _so.scatter(source, force, activation, model.arm_hip, feasible, np.stack([shortfall, residual]), out,
                 qp_feasible, values)
     (force_kmn, qp_activation, moment), (shortfall, residual) = out, values
-    state = inverse(model, force_kmn)
+    memo = None
+    if model.tendon == "compliant" and store.shape[0] > 0:
+        # each row's fiber state at its final forces, from its last linearization (the same bits)
+        cells = np.empty((5,) + force_kmn.shape)
+        _so.scatter_state(source, store, cells)
+        memo = StoredFiberState(cells)
+    state = inverse(model, force_kmn, memo)
     report("fiber state", 1.0)
     # feasible = the moment balances (QP, to BALANCE_TOLERANCE) AND the reported activation (the
     # compliant inverse at the QP's forces) is in [0, 1] to ACTIVATION_TOLERANCE
