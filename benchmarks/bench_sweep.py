@@ -5,7 +5,8 @@ For 101 and 1001 stiffnesses (0–1000 N·m/rad) in the three redistributions (`
 
 * the kernel alone (``_sweep_kernel.seed_kernel`` / ``static_optimization_kernel``: the
   redistribution, the compliant fixed point and the final inverse dynamics, all compiled:
-  ``_sweep_jit``, ``_qp_jit`` and the fiber-state passes of ``_fiber_jit``), and
+  ``_sweep_jit``, ``_qp_jit``, the fused fixed-point step of ``_so_jit``, the linearization of
+  ``_so_linear`` and the fiber-state passes of ``_fiber_jit``), and
 * the whole ``sweep()`` (kernel + continuous optimum + Dataset assembly),
 
 on a FIXED calibration (tests/data/sweep_calibration.json, the default calibration of main

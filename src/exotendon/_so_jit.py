@@ -1,18 +1,15 @@
 """The fused step of the static optimization's compliant-tendon fixed point, compiled (issue 13).
 
-:func:`exotendon._so_loop.iterate` runs the fixed point of
-:func:`exotendon._sweep_kernel.static_optimization_kernel` in blocks of rows (stiffness × cycle
-sample). Per block, once the linearization's curves are evaluated
-(:meth:`exotendon._so_linear.SampleLinearization.block`), :func:`step_block` does the rest of
-the iteration for each row in one compiled pass, with no (S, M) temporaries:
-
-1. the coefficients A = max(F_max f_L f_V cos α, 0), P = F_max f_PE cos α;
-2. the consistency residual and the stall bookkeeping (:func:`exotendon._sweep_jit.consistency_check`);
-3. the under-relaxed update of the row's linearization, the pinned muscles held, and its QP
-   (:func:`exotendon._sweep_jit.relax_and_solve`).
-
-The arithmetic is that of those functions, in their order. The QP is solved from the row's
-previous solution (its multipliers λ), which is exact, not an approximation:
+:func:`exotendon._sweep_kernel.static_optimization_kernel` iterates in blocks of rows (stiffness
+× cycle sample). Per block, once :meth:`exotendon._so_linear.SampleLinearization.block` has
+evaluated the linearization's coefficients A = max(F_max f_L f_V cos α, 0), P = F_max f_PE cos α
+at the rows' current forces, :func:`step_block` does the rest of the iteration for each row in
+one compiled pass, with no (S, M) temporaries: the consistency residual max_i |F_i − (A_i a_i +
+P_i)| and the stall bookkeeping, then, for each row still iterating, the under-relaxed update of
+its linearization (the pinned muscles held) and its QP. The arithmetic is that of the passes it
+replaced (``_sweep_jit.consistency_check`` and ``relax_and_solve``), in their order; the iterates
+are the same. The QP is started from the row's previous solution (its multipliers λ), which is
+exact, not an approximation:
 
 * hip only (:func:`hip_warm`): the breakpoint solve of :func:`exotendon._qp_jit.qp_row` picks the
   segment k of the sorted breakpoints with g(s_{k−1}) < b ≤ g(s_k) (g the computed,
@@ -20,12 +17,21 @@ previous solution (its multipliers λ), which is exact, not an approximation:
   U next to it; when g(L) < b ≤ g(U) they ARE s_{k−1} and s_k, and the segment's activations
   follow with the same arithmetic (the same bits) without sorting or evaluating g at every
   breakpoint;
-* hip + knee (:func:`knee_warm`): the dual Newton of ``qp_row`` started at the previous λ on the
-  unprojected targets. When it converges (residual at round-off) the targets are reachable, so
-  the hip-priority projection is the identity, and a = clip(λ₁ c + λ₂ d) with both balances met
-  is the unique minimizer of the strictly convex QP: the answer of the cold solve to round-off.
+* hip + knee, a hip target beyond the reachable hip range (:func:`hip_beyond`): the hip-priority
+  projection moves it to the end of the range, a single vertex of the zonotope when no muscle's
+  hip coefficient is 0, so every activation is at a bound (what ``qp_row``'s boundary solve finds
+  there, to round-off);
+* hip + knee, otherwise (:func:`knee_warm`): the dual Newton of ``qp_row`` started at the previous
+  λ on the unprojected targets. When it converges (residual at round-off) the targets are
+  reachable, so the projection is the identity, and a = clip(λ₁ c + λ₂ d) with both balances met
+  is the unique minimizer of the strictly convex QP: the cold solve's answer to round-off.
 
-Whatever the warm start does not certify is solved by ``qp_row`` itself.
+Whatever these do not certify is solved by ``qp_row`` itself. The hip-only sweep is therefore
+the same bit for bit; the knee-balanced one to round-off amplified by the fixed point (≤ 5e-9 N,
+relative 1e-10, on the stored calibration at 1001 stiffnesses; tests/unit/test_so_kernel.py).
+
+:func:`scatter`, :func:`scatter_state` and :func:`in_bounds` copy the distinct rows to the
+sweep's (K, M, N) arrays and check the final activations.
 """
 
 from __future__ import annotations
@@ -35,7 +41,8 @@ from numba import njit
 
 from ._qp_jit import NEWTON_ACCEPT, NEWTON_REGULARIZATION, activation, qp_row, scratch
 
-__all__ = ["WARM_ITERATIONS", "hip_warm", "hip_beyond", "knee_warm", "step_block", "scatter", "scatter_state", "in_bounds"]
+__all__ = ["WARM_ITERATIONS", "hip_warm", "hip_beyond", "knee_warm", "step_block", "scatter", "scatter_state",
+           "in_bounds"]
 
 #: Dual Newton iterations from the previous λ (hip + knee) before the cold solve takes over (a
 #: numerical choice; a converged warm Newton is exact whatever the count).
@@ -59,7 +66,7 @@ def _g(ws, m, x):
     return g
 
 
-@njit(inline="always", **_J)
+@njit(**_J)
 def hip_warm(ws, m, b, guess):
     """The hip-only QP min Σ a² s.t. Σ c a = b, lo ≤ a ≤ hi of the loaded ``ws`` from the
     multiplier ``guess`` (NaN: none). Returns (solved, λ, b'): when ``solved``, ``ws[_A]`` holds
@@ -125,7 +132,7 @@ def hip_warm(ws, m, b, guess):
     return True, lam, b
 
 
-@njit(inline="always", **_J)
+@njit(**_J)
 def hip_beyond(ws, m, b1, tolerance):
     """The hip + knee QP of the loaded ``ws`` when the hip target ``b1`` is beyond the reachable
     hip range by more than 2 ``tolerance`` and no muscle's hip coefficient is 0: the hip-priority
@@ -161,7 +168,7 @@ def _pinv2(g11, g12, g22):
     return 0.0, 0.0, 0.0
 
 
-@njit(inline="always", **_J)
+@njit(**_J)
 def knee_warm(ws, m, b1, b2, l1, l2):
     """The hip + knee QP (Σ c a = b1, Σ d a = b2) of the loaded ``ws`` by the dual Newton of
     ``qp_row`` from (``l1``, ``l2``), at most :data:`WARM_ITERATIONS` steps, accepted at its

@@ -437,7 +437,11 @@ def static_optimization_kernel(
     sample; with a compliant tendon each iteration re-linearizes and re-solves only the samples
     that are neither consistent (residual ≤ tolerance) nor stalled (best residual not improved
     for STALL_WINDOW iterations) — the linearization is pointwise, so this is exact
-    bookkeeping, not an approximation.
+    bookkeeping, not an approximation. Compiled, in blocks of rows (issue 13): the
+    linearization (:class:`exotendon._so_linear.SampleLinearization`), then one fused pass of
+    residual, bookkeeping, relaxation and QP (:func:`exotendon._so_jit.step_block`, each QP warm
+    from the row's previous one). The final inverse dynamics takes each row's fiber lengths and
+    length curves from its last linearization, which was at its final forces (the same bits).
     """
     k, n = m_j.shape
     n_m = len(model.roles.names)
