@@ -30,8 +30,8 @@ Whatever these do not certify is solved by ``qp_row`` itself. The hip-only sweep
 the same bit for bit; the knee-balanced one to round-off amplified by the fixed point (≤ 5e-9 N,
 relative 1e-10, on the stored calibration at 1001 stiffnesses; tests/unit/test_so_kernel.py).
 
-:func:`scatter`, :func:`scatter_state` and :func:`in_bounds` copy the distinct rows to the
-sweep's (K, M, N) arrays and check the final activations.
+:func:`scatter` and :func:`in_bounds` copy the distinct rows to the sweep's (K, M, N) arrays and
+check the final activations.
 """
 
 from __future__ import annotations
@@ -41,8 +41,7 @@ from numba import njit
 
 from ._qp_jit import NEWTON_ACCEPT, NEWTON_REGULARIZATION, activation, qp_row, scratch
 
-__all__ = ["WARM_ITERATIONS", "hip_warm", "hip_beyond", "knee_warm", "step_block", "scatter", "scatter_state",
-           "in_bounds"]
+__all__ = ["WARM_ITERATIONS", "hip_warm", "hip_beyond", "knee_warm", "step_block", "scatter", "in_bounds"]
 
 #: Dual Newton iterations from the previous λ (hip + knee) before the cold solve takes over (a
 #: numerical choice; a converged warm Newton is exact whatever the count).
@@ -227,7 +226,7 @@ def step_block(rows, j0, j1, block, state, bookkeeping, settings, problem, lam, 
     the residual and the stall bookkeeping (``consistency_check``); rows stalled with residual >
     tolerance and not yet pinned are left alone, their block index written to ``pin_j``; the
     rows iterated on are appended to ``next_rows`` from ``n_next``; the others' fiber state (the
-    last five of ``block``) is kept in ``store`` (5, S, M) (if not empty): it is the state at
+    last five of ``block``) is kept in ``store`` (5, S, M) (if not empty): the state at
     their final forces. Otherwise every row is iterated on with ``block_ap`` (2, rows, M) as its
     new linearization. For each (``settings[4]`` true: not the last iteration) the relaxed
     update and its QP, warm from ``lam`` (S, 2) (updated), else by ``qp_row``
@@ -380,13 +379,3 @@ def in_bounds(activation, tolerance):
                     out[r, s] = False
     return out
 
-
-@njit(**_J)
-def scatter_state(source, store, out):
-    """``out`` (V, K, M, N) from the distinct rows' ``store`` (V, S, M), as :func:`scatter`."""
-    n_v, k, m, n = out.shape
-    for v in range(n_v):
-        for r in range(k):
-            for i in range(m):
-                for s in range(n):
-                    out[v, r, i, s] = store[v, source[r * n + s], i]

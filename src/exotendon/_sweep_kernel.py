@@ -562,9 +562,7 @@ def static_optimization_kernel(
     memo = None
     if model.tendon == "compliant" and store.shape[0] > 0:
         # each row's fiber state at its final forces, from its last linearization (the same bits)
-        cells = np.empty((5,) + force_kmn.shape)
-        _so.scatter_state(source, store, cells)
-        memo = StoredFiberState(cells)
+        memo = StoredFiberState(store, source, force_kmn.shape)
     state = inverse(model, force_kmn, memo)
     report("fiber state", 1.0)
     # feasible = the moment balances (QP, to BALANCE_TOLERANCE) AND the reported activation (the
