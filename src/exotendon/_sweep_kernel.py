@@ -18,10 +18,10 @@ import xarray as xr
 
 from . import _fiber_jit as _fiber
 from . import _so_jit as _so
-from ._so_linear import FIBER_BLOCK, StoredFiberState
 from . import _sweep_jit as _jit
 from . import geometry as _geometry
 from . import muscle as _muscle
+from ._so_linear import FIBER_BLOCK, StoredFiberState
 from .curves import get_curve_set
 from .errors import ParameterError
 from .redistribution import UNMET
