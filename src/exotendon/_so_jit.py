@@ -219,10 +219,11 @@ def knee_warm(ws, m, b1, b2, l1, l2):
 
 
 @njit(**_J)
-def step_block(rows, j0, j1, block, state, bookkeeping, settings, problem, lam, out, block_ap, next_rows,
-               n_next, pin_j, store):
+def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, problem, lam, out, block_ap,
+               next_rows, n_next, pin_j, store):
     """One fixed-point iteration of rows ``rows[j0:j1]``. With ``block`` = (A, P, L_T, L_M, cos α,
-    f_L, f_PE) of the rows' new linearization, flat over (row, muscle) (``settings[6]`` true):
+    f_L, f_PE) of the rows' new linearization, cell c (row-major over (row, muscle)) at place
+    ``where[c]``, or at −1 − ``where[c]`` of ``zero`` (7, N · M) (``settings[6]`` true):
     the residual and the stall bookkeeping (``consistency_check``); rows stalled with residual >
     tolerance and not yet pinned are left alone, their block index written to ``pin_j``; the
     rows iterated on are appended to ``next_rows`` from ``n_next``; the others' fiber state (the
@@ -252,9 +253,9 @@ def step_block(rows, j0, j1, block, state, bookkeeping, settings, problem, lam, 
         if check:
             r = 0.0
             for i in range(m):
-                c = jb * m + i
-                a = block[0][c]
-                p = block[1][c]
+                pos = where[jb * m + i]
+                a = block[0][pos] if pos >= 0 else zero[0, -1 - pos]
+                p = block[1][pos] if pos >= 0 else zero[1, -1 - pos]
                 active[jb, i] = a
                 passive[jb, i] = p
                 e = abs(force[row, i] - (a * activation_out[row, i] + p))
@@ -268,9 +269,10 @@ def step_block(rows, j0, j1, block, state, bookkeeping, settings, problem, lam, 
             pin = stalled and r > tolerance and not pinned[row]
             go_on = not (pin or r <= tolerance or stalled)
             if keep_state and not (go_on and solve_now):  # its final linearization (if pinned: a later one)
-                for v in range(5):
-                    for i in range(m):
-                        store[v, row, i] = block[2 + v][jb * m + i]
+                for i in range(m):
+                    pos = where[jb * m + i]
+                    for v in range(5):
+                        store[v, row, i] = block[2 + v][pos] if pos >= 0 else zero[2 + v, -1 - pos]
             if pin:
                 pin_j[n_pin] = jb
                 n_pin += 1

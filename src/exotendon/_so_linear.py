@@ -117,19 +117,32 @@ def _sample_geometry(rows, j0, j1, sample, lmt, vmt, ls, l0, height, strain_scal
 
 
 @njit(**_J)
-def _luo_gather(force, rows, j0, j1, sample, fmax, lmt, fv_table, out, lmt_b, v_b):
-    """luo2022 without pennation, stage 1 of rows ``rows[j0:j1]``: max(F / F_max, 0) / 0.2 (its
-    log1p argument) and the cell's L_MT and quasi-static f_V, flat."""
+def _luo_gather(force, rows, j0, j1, sample, params, lmt, fv_table, skip, out, lmt_b, v_b, cell_params, where):
+    """luo2022 without pennation, stage 1 of rows ``rows[j0:j1]``, compacted: each cell with a
+    force ≠ 0 (``skip``; else every cell) gets the next place, with max(F / F_max, 0) / 0.2 (its
+    log1p argument) in ``out``, its L_MT, quasi-static f_V and muscle parameters (``params``
+    (5, M): L_s, strain scale, clamp, l0, F_max); ``where`` (cells) holds the place, or −1 − (s M
+    + i) for a cell at F = 0 (its state is the cycle sample's at F = 0). Returns the places used."""
     m = force.shape[1]
     c = 0
+    count = 0
     for j in range(j0, j1):
         r = rows[j]
         s = sample[r]
         for i in range(m):
-            out[c] = _slack(force[r, i] / fmax[i]) / LUO2022_TENDON_SCALE
-            lmt_b[c] = lmt[s, i]
-            v_b[c] = fv_table[s, i]
+            f = force[r, i]
+            if skip and f == 0.0:
+                where[c] = -1 - (s * m + i)
+            else:
+                out[count] = _slack(f / params[4, i]) / LUO2022_TENDON_SCALE
+                lmt_b[count] = lmt[s, i]
+                v_b[count] = fv_table[s, i]
+                for k in range(5):
+                    cell_params[k, count] = params[k, i]
+                where[c] = count
+                count += 1
             c += 1
+    return count
 
 
 @njit(**_J)
@@ -203,58 +216,94 @@ class SampleLinearization:
         self.active = np.empty((n_rows, m))
         self.passive = np.empty((n_rows, m))
         self._none = np.empty(0)
-        # per-cell parameters of the flat luo2022 geometry: L_s, strain scale, the clamp, l0
-        self._tiles = np.tile(np.array([lin.ls, lin.strain_scale, MIN_FIBER_PROJECTION * lin.l0, lin.l0, lin.fmax]),
-                              (1, self.block_rows))
+        # per-muscle parameters of the flat luo2022 geometry: L_s, strain scale, the clamp, l0, F_max
+        self._params = np.array([lin.ls, lin.strain_scale, MIN_FIBER_PROJECTION * lin.l0, lin.l0, lin.fmax])
+        self._tiles = np.tile(self._params, (1, self.block_rows))  # per cell, in block order
+        self._cell_params = np.empty((5, size))
+        self._where = np.empty(size, dtype=np.int64)
+        self._identity = np.arange(size)
+        self.zero = np.zeros((len(FIBER_BLOCK), 1))
+        if self.lengths:  # each cycle sample's state at F = 0, (7, N · M)
+            n = lin.lmt.shape[0]
+            zero = np.empty((len(FIBER_BLOCK), n * m))
+            for j0 in range(0, n, self.block_rows):
+                j1 = min(j0 + self.block_rows, n)
+                b = self.block(np.zeros((n, m)), np.arange(n), j0, j1, np.arange(n), skip=False)
+                for v, key in enumerate(FIBER_BLOCK):
+                    zero[v, j0 * m:j1 * m] = b[key]
+            self.zero = zero
 
-    def block(self, force: np.ndarray, rows: np.ndarray, j0: int, j1: int,
-              sample: np.ndarray) -> dict[str, np.ndarray]:
+    def block(self, force: np.ndarray, rows: np.ndarray, j0: int, j1: int, sample: np.ndarray,
+              skip: bool = True) -> dict[str, np.ndarray]:
         """The fiber state, curves and coefficients of rows ``rows[j0:j1]`` of ``force`` (S, M) (at
-        most :attr:`block_rows` rows), flat over (row, muscle): buffers ``lnorm``, ``cos``, ``fl``,
-        ``fpe``, ``fv``, ``active``, ``passive`` and (where :attr:`lengths`) ``lt``, ``lm``
-        (overwritten by the next call)."""
+        most :attr:`block_rows` rows): buffers ``lnorm``, ``cos``, ``fl``, ``fpe``, ``fv``,
+        ``active``, ``passive`` and (where :attr:`lengths`) ``lt``, ``lm``, overwritten by the
+        next call. Cell c (row-major over (row, muscle)) is place ``where[c]`` of them, or, where
+        ``where[c]`` < 0 (:attr:`lengths` and ``skip``: a cell at F = 0, a quarter of the sweep's,
+        not evaluated again), place −1 − ``where[c]`` of ``zero`` (:data:`FIBER_BLOCK` (7,
+        N · M), the state of each cycle sample and muscle at F = 0); :meth:`cells` expands."""
         q, m = self.lin, self.lin.fmax.size
         cells = (j1 - j0) * m
         buf = self._buffers
-        a, e = buf["a"][:cells], buf["e"]
-        lnorm, cos, vnorm = buf["lnorm"][:cells], buf["cos"][:cells], buf["vnorm"][:cells]
-        fl = e[:cells]
-        if self.fused:  # luo2022 (Luo2022Blocks' operations, in its order, fewer passes)
-            pe = e[cells:2 * cells]
-            if self.pennate:
+        where = self._identity[:cells]
+        if self.lengths:  # luo2022 without pennation: compacted, then flat loops
+            where = self._where[:cells]
+            count = _luo_gather(force, rows, j0, j1, sample, self._params, q.lmt, self.fv_table, skip, buf["a"],
+                                buf["fpe"], buf["vnorm"], self._cell_params, where)
+            a, e = buf["a"][:count], buf["e"]
+            lnorm, cos, fv = buf["lnorm"][:count], buf["cos"][:count], buf["vnorm"][:count]
+            fl, fpe = e[:count], e[count:2 * count]
+            np.log1p(a, out=a)
+            t = self._cell_params
+            _luo_geometry(a, buf["fpe"][:count], t[0][:count], t[1][:count], t[2][:count], t[3][:count],
+                          buf["lt"][:count], buf["lm"][:count], lnorm, cos, fpe)
+            self._luo_curves(lnorm, fl, fpe, e[:2 * count])
+            fmax = t[4][:count]
+        else:
+            count = cells
+            a, e = buf["a"][:cells], buf["e"]
+            lnorm, cos, vnorm = buf["lnorm"][:cells], buf["cos"][:cells], buf["vnorm"][:cells]
+            fl = e[:cells]
+            if self.fused:  # luo2022 with pennation (Luo2022Blocks' operations, in its order)
+                fpe = e[cells:2 * cells]
                 _sample_force(force, rows, j0, j1, q.fmax, LUO2022_TENDON_SCALE, a)
                 np.log1p(a, out=a)
                 _sample_geometry(rows, j0, j1, sample, q.lmt, q.mtu_velocity, q.ls, q.l0, q.height, q.strain_scale,
-                                 a, LUO2022_TENDON_RATE, self.pennate, q.vmax, self.fv_table, lnorm, cos, vnorm, pe)
+                                 a, LUO2022_TENDON_RATE, self.pennate, q.vmax, self.fv_table, lnorm, cos, vnorm, fpe)
+                self._luo_curves(lnorm, fl, fpe, e[:2 * cells])
             else:
-                lmt_b = buf["fpe"][:cells]
-                _luo_gather(force, rows, j0, j1, sample, q.fmax, q.lmt, self.fv_table, a, lmt_b, vnorm)
-                np.log1p(a, out=a)
-                t = self._tiles
-                _luo_geometry(a, lmt_b, t[0][:cells], t[1][:cells], t[2][:cells], t[3][:cells], buf["lt"][:cells],
-                              buf["lm"][:cells], lnorm, cos, pe)
-            np.power(lnorm, LUO2022_FL_LENGTH_EXPONENT, out=fl)
-            _luo_fl_middle(fl)
-            np.power(fl, LUO2022_FL_SHAPE_EXPONENT, out=fl)
-            _luo_fl_negate(fl)
-            np.exp(e[:2 * cells], out=e[:2 * cells])
-            _luo_pe_finish(lnorm, pe)
-            fpe = pe
-        else:
-            b = buf["fpe"][:cells]
-            _sample_force(force, rows, j0, j1, q.fmax, 1.0, a)
-            self.curves.tendon_force_length_inverse(a, b)
-            _sample_geometry(rows, j0, j1, sample, q.lmt, q.mtu_velocity, q.ls, q.l0, q.height, q.strain_scale, b,
-                             1.0, self.pennate, q.vmax, self.fv_table, lnorm, cos, vnorm, self._none)
-            self.curves.active_force_length(lnorm, fl)
-            fpe = self.curves.passive_force_length(lnorm, buf["fpe"][:cells])
-        fv = vnorm
-        if self.pennate:
-            fv = self.curves.force_velocity(vnorm, buf["fv"][:cells])
-        active, passive = buf["A"][:cells], buf["P"][:cells]
-        _flat_finish(self._tiles[4][:cells], fl, fpe, fv, cos, active, passive)
+                b = buf["fpe"][:cells]
+                _sample_force(force, rows, j0, j1, q.fmax, 1.0, a)
+                self.curves.tendon_force_length_inverse(a, b)
+                _sample_geometry(rows, j0, j1, sample, q.lmt, q.mtu_velocity, q.ls, q.l0, q.height, q.strain_scale,
+                                 b, 1.0, self.pennate, q.vmax, self.fv_table, lnorm, cos, vnorm, self._none)
+                self.curves.active_force_length(lnorm, fl)
+                fpe = self.curves.passive_force_length(lnorm, buf["fpe"][:cells])
+            fv = vnorm
+            if self.pennate:
+                fv = self.curves.force_velocity(vnorm, buf["fv"][:cells])
+            fmax = self._tiles[4][:cells]
+        active, passive = buf["A"][:count], buf["P"][:count]
+        _flat_finish(fmax, fl, fpe, fv, cos, active, passive)
         return {"lnorm": lnorm, "cos": cos, "fl": fl, "fpe": fpe, "fv": fv, "active": active, "passive": passive,
-                "lt": buf["lt"][:cells], "lm": buf["lm"][:cells]}
+                "lt": buf["lt"][:count], "lm": buf["lm"][:count], "where": where, "zero": self.zero}
+
+    @staticmethod
+    def _luo_curves(lnorm: np.ndarray, fl: np.ndarray, fpe: np.ndarray, both: np.ndarray) -> None:
+        """luo2022's f_L into ``fl`` and f_PE into ``fpe`` (holding its exp argument), ``both`` =
+        the buffer of the two (one np.exp)."""
+        np.power(lnorm, LUO2022_FL_LENGTH_EXPONENT, out=fl)
+        _luo_fl_middle(fl)
+        np.power(fl, LUO2022_FL_SHAPE_EXPONENT, out=fl)
+        _luo_fl_negate(fl)
+        np.exp(both, out=both)
+        _luo_pe_finish(lnorm, fpe)
+
+    def cells(self, b: dict[str, np.ndarray], key: str) -> np.ndarray:
+        """Field ``key`` of :data:`FIBER_BLOCK` of a :meth:`block` result, one value per cell."""
+        where = b["where"]
+        values, zero = b[key], b["zero"][FIBER_BLOCK.index(key)]
+        return np.where(where >= 0, values[np.maximum(where, 0)] if values.size else 0.0, zero[np.maximum(-1 - where, 0)])
 
     def coefficients(self, force: np.ndarray, rows: np.ndarray, sample: np.ndarray,
                      out: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -264,8 +313,8 @@ class SampleLinearization:
         for j0 in range(0, rows.size, self.block_rows):
             j1 = min(j0 + self.block_rows, rows.size)
             b = self.block(force, rows, j0, j1, sample)
-            active[j0:j1] = b["active"].reshape(j1 - j0, -1)
-            passive[j0:j1] = b["passive"].reshape(j1 - j0, -1)
+            active[j0:j1] = self.cells(b, "active").reshape(j1 - j0, -1)
+            passive[j0:j1] = self.cells(b, "passive").reshape(j1 - j0, -1)
         return active, passive
 
 

@@ -484,14 +484,15 @@ def static_optimization_kernel(
     last_gain = np.zeros(n_rows, dtype=np.int64)  # iteration of its last improvement
     book = (residual, best, last_gain, pinned, pin_a, pin_p)
     problem = (sample, arm_rows, target, lower, upper, knee_rows, knee_target, knee_balance, BALANCE_TOLERANCE)
-    none = np.empty(0)
+    none, no_zero = np.empty(0), np.empty((len(FIBER_BLOCK), 1))
     store = no_store = np.empty((0, 1, 1))
 
     def solve(rows: np.ndarray, linearization: np.ndarray, relaxation: float) -> None:
         # compiled: relax towards the new linearization (2, rows, M), solve each row's QP (warm from
         # its last multipliers), write its forces (issue 13)
-        _so.step_block(rows, 0, rows.size, (none,) * 7, state, book, (0, 0.0, 0.0, 0, True, relaxation, False),
-                       problem, lam, (feasible, shortfall), linearization, rows, 0, rows, no_store)
+        _so.step_block(rows, 0, rows.size, (none,) * 7, rows, no_zero, state, book,
+                       (0, 0.0, 0.0, 0, True, relaxation, False), problem, lam, (feasible, shortfall), linearization,
+                       rows, 0, rows, no_store)
 
     rigid = _muscle.rigid_force_coefficients(
         model.lmt, model.vmt, model.arrays, curves=model.curves, pennation=model.pennation
@@ -528,9 +529,9 @@ def static_optimization_kernel(
                 for j0 in range(0, rows.size, block):
                     j1 = min(j0 + block, rows.size)
                     b = linearize.block(force, rows, j0, j1, sample)
-                    n_kept, n_pin = _so.step_block(rows, j0, j1, tuple(b[key] for key in FIBER_BLOCK), state, book,
-                                                   settings, problem, lam, (feasible, shortfall), block_ap, kept,
-                                                   n_kept, pin_j, store)
+                    n_kept, n_pin = _so.step_block(rows, j0, j1, tuple(b[key] for key in FIBER_BLOCK), b["where"],
+                                                   b["zero"], state, book, settings, problem, lam,
+                                                   (feasible, shortfall), block_ap, kept, n_kept, pin_j, store)
                     if n_pin == 0:
                         continue
                     # rows stalled (no progress for STALL_WINDOW iterations) with a residual above

@@ -6,9 +6,10 @@
 * The hip + knee shortcuts (a hip target beyond the reachable range: the x-extreme vertex; a
   reachable target: the dual Newton from the previous multipliers) give the cold solve's
   activations to round-off.
-* The luo2022 linearization fused into fewer passes and the curve set's generic evaluators give
-  the same bits, and so does the kernel with either (including the final inverse dynamics from
-  the stored fiber state against a fresh one), in both modes, on the calibration in tests/data.
+* The luo2022 linearization fused into fewer passes (cells at F = 0 from a per-sample table) and
+  the curve set's generic evaluators give the same bits, and so does the kernel with either
+  (including the final inverse dynamics from the stored fiber state against a fresh one), in both
+  modes, on the calibration in tests/data.
 * With a curve set without the fused path (degroote2016) the kernel meets the hip moment balance
   wherever it reports a feasible sample.
 """
@@ -127,22 +128,25 @@ def test_fused_luo2022_linearization_is_the_generic_one_bit_for_bit(model, penna
     sample = rng.integers(0, model.lmt.shape[1], n)
     fused, generic = (_so_linear.SampleLinearization(q, n, fused=f) for f in (True, False))
     assert fused.fused and not generic.fused and fused.lengths == (pennation == "none")
+    force[rng.random((n, M)) < 0.25] = 0.0  # inactive muscles without passive force, as in the sweep
+    force[rng.random((n, M)) < 0.02] = -0.0
     rows = np.flatnonzero(rng.random(n) < 0.9)
     with np.errstate(all="ignore"):
         for a, b in zip(fused.coefficients(force, rows, sample), generic.coefficients(force, rows, sample)):
             np.testing.assert_array_equal(a, b)
         x = fused.block(force, rows, 0, 100, sample)
         y = generic.block(force, rows, 0, 100, sample)
-        for key in ("lnorm", "cos", "fl", "fpe", "fv", "active", "passive"):
-            np.testing.assert_array_equal(x[key], y[key], err_msg=key)
+        assert (x["where"] < 0).any() == fused.lengths  # cells at F = 0 from the table
+        for key in ("active", "passive", "cos", "fl", "fpe"):
+            np.testing.assert_array_equal(fused.cells(x, key), generic.cells(y, key), err_msg=key)
         if fused.lengths:  # the lengths the final inverse dynamics takes from the linearization
             finite = np.ascontiguousarray(np.nan_to_num(force))
             x = fused.block(finite, rows, 0, 100, sample)
             s = sample[rows[:100]]
             ref = muscle.inverse_dynamics(model.lmt[:, s], finite[rows[:100]].T, model.arrays,
                                           stride_time=model.stride_time, mtu_velocity=model.vmt[:, s])
-            np.testing.assert_array_equal(x["lt"], np.asarray(ref.tendon_length).T.reshape(-1))
-            np.testing.assert_array_equal(x["lm"], np.asarray(ref.fiber_length).T.reshape(-1))
+            np.testing.assert_array_equal(fused.cells(x, "lt"), np.asarray(ref.tendon_length).T.reshape(-1))
+            np.testing.assert_array_equal(fused.cells(x, "lm"), np.asarray(ref.fiber_length).T.reshape(-1))
 
 
 def kernel(model, knee, k=12):
