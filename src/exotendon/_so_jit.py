@@ -223,8 +223,9 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
                next_rows, n_next, pin_j, store):
     """One fixed-point iteration of rows ``rows[j0:j1]``. With ``block`` = (A, P, L_T, L_M, cos α,
     f_L, f_PE) of the rows' new linearization, cell c (row-major over (row, muscle)) at place
-    ``where[c]``, or at −1 − ``where[c]`` of ``zero`` (7, N · M) (``settings[6]`` true):
-    the residual and the stall bookkeeping (``consistency_check``); rows stalled with residual >
+    ``where[c]``, or at −1 − ``where[c]`` of ``zero`` (7, N · M) (``settings[6]`` true; A, P
+    copied into ``block_ap`` (2, rows, M)): the residual and the stall bookkeeping
+    (``consistency_check``); rows stalled with residual >
     tolerance and not yet pinned are left alone, their block index written to ``pin_j``; the
     rows iterated on are appended to ``next_rows`` from ``n_next``; the others' fiber state (the
     last five of ``block``) is kept in ``store`` (5, S, M) (if not empty): the state at
