@@ -27,11 +27,15 @@ The lock is ``fcntl.flock`` (POSIX). Where there is no ``fcntl`` each worker com
 from __future__ import annotations
 
 import contextlib
+import dataclasses
+import hashlib
 import io
 import os
 import pickle
 import re
+import struct
 import types
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
@@ -123,3 +127,68 @@ def session_folder(config: Any, basetemp: Path) -> Path | None:
     if workerinput is None or fcntl is None:
         return None
     return basetemp.parent / f"exotendon-session-cache-{workerinput['testrunuid']}"
+
+
+def fingerprint(*values: Any) -> str:
+    """A SHA-256 of ``values`` that is equal exactly when the values are equal, bit for bit.
+
+    For keying the result of an expensive computation by its inputs (a test that runs the same
+    computation as a fixture can be given the fixture's result): arrays by dtype, shape and
+    bytes; floats by their bits; dataclasses by every field (``compare=False`` ones included);
+    mappings by sorted keys; xarray objects by their variables, coordinates and attrs; other
+    objects by type and ``vars()``. A type it cannot read raises ``TypeError`` (no false match).
+    """
+    digest = hashlib.sha256()
+    _feed(digest, values)
+    return digest.hexdigest()
+
+
+def _feed(digest: Any, value: Any) -> None:
+    import numpy as np
+
+    def tag(text: str) -> None:
+        digest.update(text.encode() + b"\0")
+
+    if value is None or isinstance(value, (bool, str, bytes)):
+        tag(f"{type(value).__name__}:{value!r}")
+    elif isinstance(value, int) and not isinstance(value, bool):
+        tag(f"int:{value}")
+    elif isinstance(value, float):
+        tag("float")
+        digest.update(struct.pack("<d", value))
+    elif isinstance(value, (np.ndarray, np.generic)):
+        array = np.ascontiguousarray(value)
+        tag(f"array:{array.dtype.str}:{array.shape}")
+        if array.dtype.hasobject:
+            for item in array.ravel().tolist():
+                _feed(digest, item)
+        else:
+            digest.update(array.tobytes())
+    elif isinstance(value, (tuple, list)):
+        tag(f"{type(value).__name__}:{len(value)}")
+        for item in value:
+            _feed(digest, item)
+    elif isinstance(value, Mapping):
+        tag(f"mapping:{len(value)}")
+        for key in sorted(value, key=repr):
+            _feed(digest, key)
+            _feed(digest, value[key])
+    elif dataclasses.is_dataclass(value) and not isinstance(value, type):
+        tag(f"dataclass:{type(value).__module__}.{type(value).__qualname__}")
+        for field in dataclasses.fields(value):
+            _feed(digest, field.name)
+            _feed(digest, getattr(value, field.name))
+    elif type(value).__module__.startswith("xarray.") and hasattr(value, "variables"):  # Dataset
+        tag("xarray.Dataset")
+        _feed(digest, {str(k): (v.dims, v.values, dict(v.attrs)) for k, v in value.variables.items()})
+        _feed(digest, (sorted(map(str, value.coords)), dict(value.attrs)))
+    elif type(value).__module__.startswith("xarray.") and hasattr(value, "dims"):  # DataArray, Variable
+        tag(f"xarray.{type(value).__name__}")
+        coords = getattr(value, "coords", {})
+        _feed(digest, (value.dims, value.values, dict(value.attrs),
+                       {str(k): (c.dims, c.values) for k, c in coords.items()}))
+    elif hasattr(value, "__dict__") and not callable(value):
+        tag(f"object:{type(value).__module__}.{type(value).__qualname__}")
+        _feed(digest, vars(value))
+    else:
+        raise TypeError(f"fingerprint: cannot read a {type(value).__name__}")

@@ -21,6 +21,8 @@ osim = pytest.importorskip("opensim")
 
 from exotendon.cli import main  # noqa: E402
 from exotendon.opensim import forward  # noqa: E402
+from exotendon.opensim.export import spec_from_calibration  # noqa: E402
+from tests.session_cache import fingerprint  # noqa: E402
 
 #: Near the default cycle's optimum J* (≈ 30 N·m/rad), where the seed rule unloads the flexors.
 STIFFNESS = 30.0
@@ -48,6 +50,29 @@ def states(degroote2016_short_states):
 @pytest.fixture(scope="module")
 def run(calibration, states):
     return forward.forward_simulation(calibration, states, STIFFNESS)
+
+
+def forward_inputs(calibration, sweep, stiffness, options=None):
+    """Fingerprint of everything ``forward.forward_simulation(calibration, sweep, stiffness,
+    options)`` reads (the export spec, the gait's angles and stride time, the sweep's row at
+    ``stiffness``: forces, moments, activations, times and the attrs it uses; the options), or
+    None where that is not one row of the sweep's grid. Two calls with the same fingerprint
+    integrate the same model with the same inputs: the same run, bit for bit."""
+    grid = np.asarray(sweep["stiffness"].values, dtype=float)
+    k = np.flatnonzero(np.isclose(grid, float(stiffness), rtol=0.0, atol=1e-9))
+    if k.size != 1:
+        return None
+    row = sweep.isel(stiffness=int(k[0]))
+    gait = calibration.gait
+    try:
+        return fingerprint(
+            spec_from_calibration(calibration), float(stiffness), forward.ForwardOptions() if options is None else options,
+            np.asarray(gait.hip_angle), np.asarray(gait.knee_angle), float(gait.stride_time),
+            {name: np.asarray(row[name].values) for name in
+             ("mtu_force", "assistance_moment", "biological_moment", "activation", "time", "cycle")},
+            {name: sweep.attrs.get(name) for name in ("engagement_angle", "stride_time", "curves")})
+    except TypeError:  # something the fingerprint cannot read: not shared
+        return None
 
 
 def test_forward_run_reproduces_the_hip_angle_and_the_forces(run):
@@ -82,7 +107,25 @@ def test_halved_activations_fail_the_checks(calibration, states):
     assert float(bad["hip_feedback_share"]) > 3 * FEEDBACK_SHARE_BOUND
 
 
-def test_verify_opensim_command_writes_its_outputs(calibration, tmp_path, capsys):
+def test_verify_opensim_command_writes_its_outputs(calibration, states, run, tmp_path, capsys, monkeypatch,
+                                                  record_property):
+    # The command simulates J = 30 on the saved calibration: the same run as ``run`` (the same
+    # calibration after its JSON round trip, the same sweep row at 30 N·m/rad). Its
+    # forward_simulation call is given ``run`` where its inputs are bit-identical to ``run``'s
+    # (forward_inputs) instead of integrating the same ~10 CPU-s cycle a second time; any other
+    # call integrates as usual. Everything else of the command runs as it is.
+    shared = {forward_inputs(calibration, states, STIFFNESS): run}
+    real = forward.forward_simulation
+    reused = []
+
+    def forward_simulation(cal, sweep, stiffness=0.0, options=None):
+        key = forward_inputs(cal, sweep, stiffness, options)
+        if key is not None and key in shared:
+            reused.append(float(stiffness))
+            return shared[key].copy(deep=True)
+        return real(cal, sweep, stiffness, options)
+
+    monkeypatch.setattr(forward, "forward_simulation", forward_simulation)
     cal_file = tmp_path / "calibration.json"
     calibration.save(cal_file)
     out = tmp_path / "verify"
@@ -94,6 +137,7 @@ def test_verify_opensim_command_writes_its_outputs(calibration, tmp_path, capsys
     assert row["stiffness_nm_per_rad"] == STIFFNESS and row["within_bounds"]
     assert row["hip_angle_rms_error_deg"] < math.degrees(forward.HIP_ANGLE_RMS_BOUND)
     assert "hip RMS" in capsys.readouterr().out
+    record_property("forward_run_shared_with_the_run_fixture", reused == [STIFFNESS])
     # bad input: one line, exit 2, nothing written
     assert main(["verify-opensim", "--stiffness", "-1", "--out", str(tmp_path / "no")]) == 2
     assert not (tmp_path / "no").exists()

@@ -79,10 +79,22 @@ def ours(calibration):
     return sweep(calibration, np.array(STIFFNESS), redistribution="static_optimization")
 
 
+#: IPOPT iteration limit of the knee-free OpenSim runs (``theirs``); the exporter's default is
+#: ``SO_MAX_ITERATIONS`` = 200. Where the hip is unreachable (subject anatomy, J = 200 and 600)
+#: IPOPT fails either way, and its iterations 100-200 there cost ~9 of the run's ~11 s while
+#: changing nothing that these tests read: with 100 instead of 200 every variable of ``theirs``
+#: is bit-identical on both anatomies (activations, forces, spring moment, the samples OpenSim
+#: logs as failed, ...) except the hip and knee reserves at 2 + 6 of the samples OpenSim logs
+#: as failed (measured 2026-12-16, OpenSim 4.6), which no test reads (the reserves are compared
+#: only where OpenSim found a solution). So the comparisons are the same, as strict, as with 200.
+#: The knee-balance runs keep 200: there 100 iterations change the answers.
+THEIRS_MAX_ITERATIONS = 100
+
+
 @pytest.fixture(scope="module")
 def theirs(calibration, tmp_path_factory):
-    return oi.opensim_stiffness_sweep(calibration, STIFFNESS,
-                                      directory=tmp_path_factory.mktemp("opensim_so"))
+    return oi.opensim_stiffness_sweep(calibration, STIFFNESS, directory=tmp_path_factory.mktemp("opensim_so"),
+                                      max_iterations=THEIRS_MAX_ITERATIONS)
 
 
 def test_mtu_force_matches_opensim_static_optimization(ours, theirs, record_property):

@@ -399,7 +399,8 @@ def opensim_static_optimization(spec: OsimModelSpec, directory: str | os.PathLik
 
 def opensim_stiffness_sweep(calibration: Any, stiffness: Sequence[float], *,
                             engagement_angle: float = 0.0, knee_balance: bool = False,
-                            directory: str | os.PathLike[str]) -> xr.Dataset:
+                            directory: str | os.PathLike[str],
+                            max_iterations: int = SO_MAX_ITERATIONS) -> xr.Dataset:
     """OpenSim's static-optimization answer for an EET stiffness sweep of a calibration.
 
     For each J, :func:`opensim_static_optimization` on the rigid-tendon export of
@@ -422,6 +423,9 @@ def opensim_stiffness_sweep(calibration: Any, stiffness: Sequence[float], *,
         ``knee_balance=True``.
     directory : path-like
         Existing directory for OpenSim's files (one sub-prefix per J).
+    max_iterations : int
+        IPOPT iteration limit per time (:class:`StaticOptimizationOptions`), >= 1; default
+        :data:`SO_MAX_ITERATIONS`.
 
     Returns
     -------
@@ -468,7 +472,8 @@ def opensim_stiffness_sweep(calibration: Any, stiffness: Sequence[float], *,
             directory, time=gait.time, hip_angle=hip, knee_angle=knee,
             hip_velocity=gait.hip_velocity, knee_velocity=gait.knee_velocity, hip_moment=target,
             passive_moment=passive,
-            options=StaticOptimizationOptions(name=f"so_{k_index}", knee_moment=knee_target)))
+            options=StaticOptimizationOptions(name=f"so_{k_index}", knee_moment=knee_target,
+                                              max_iterations=max_iterations)))
         times.append(time_module.perf_counter() - start)
     out = xr.concat(runs, dim="stiffness", coords="minimal", combine_attrs="drop")
     out = out.assign_coords(stiffness=("stiffness", values, {"units": "N·m/rad"}))
