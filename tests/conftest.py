@@ -59,8 +59,13 @@ def figures_not_drawn(monkeypatch: pytest.MonkeyPatch) -> list[Path]:
 @pytest.fixture(scope="session", autouse=True)
 def _figures_drawn_here_under_xdist():
     """Under pytest-xdist the cores are busy with test workers: figures are drawn by the test's
-    own process (forked figure workers would only add their fork's cost). The forked drawing
-    itself is tested with an explicit ``workers=2`` (test_plots.py, :func:`synthetic_figures`)."""
+    own process (forked figure workers would only add their fork's cost). So the test process
+    counts as one usable core: ``save_figures`` forks no drawing workers and
+    ``plots.FigureWorkers()`` (the figure process every ``exotendon run`` / ``Study.save``
+    starts) starts none: every in-process CLI run of the bad-input corpus forked one, ~0.1 CPU-s
+    each, for runs that fail before any figure. The files are the same either way (the figure
+    process only moves the drawing; test_plots.py). The forked drawing itself is tested with an
+    explicit ``workers=2`` / ``FigureWorkers(start=True)`` (test_plots.py, :func:`synthetic_figures`)."""
     if not os.environ.get("PYTEST_XDIST_WORKER"):
         yield
         return
@@ -68,6 +73,7 @@ def _figures_drawn_here_under_xdist():
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(_workers, "default_workers", lambda n_jobs: 1)
+        mp.setattr(_workers, "usable_cores", lambda: 1)
         yield
 
 

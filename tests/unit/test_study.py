@@ -169,7 +169,9 @@ def test_default_calibration_flags_rectus_femoris_as_vastus_crosstalk(default_ca
     assert again == record
 
 
-def test_study_summary_and_report_carry_the_flags(default_calibration, default_sweep, tmp_path):
+def test_study_summary_and_report_carry_the_flags(default_calibration, default_sweep, tmp_path, figures_not_drawn):
+    # figures_not_drawn: this is about summary.json and report.html; the default study's figures
+    # are drawn for real by test_cli_end_to_end.py and test_plots.py (~2.4 CPU-s spared here)
     from exotendon.report import emg_flags_line
 
     settings = StudySettings().with_overrides(out=str(tmp_path / "out"))
