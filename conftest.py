@@ -220,47 +220,49 @@ def default_sweep_static_optimization(session_cache, default_calibration):
 #   compiling the same kernels at the same time (~8 CPU s per kernel family and worker).
 
 #: Units of work (test modules, doctest modules, ``module[parameter]`` of SPLIT_BY_PARAMETER) by
-#: CPU seconds of a run with warm numba caches (the order is what counts; measured on wt-suite,
-#: issue 9, with the session cache of the root conftest). Unlisted units weigh 0 and keep
+#: CPU seconds of a run with warm numba caches (the order is what counts; measured on wt-suite2,
+#: issue 9, with the session cache of the root conftest; a session fixture's cost falls on the
+#: first unit that asks for it). Unlisted units weigh 0 and keep
 #: xdist's order, after these.
 HEAVY_MODULES: dict[str, float] = {
-    "tests/validation/test_opensim_static_optimization.py[subject]": 19.0,  # calibration + OpenSim SO
-    "tests/unit/test_calibration.py": 18.0,
-    "tests/validation/test_calibration_emg_validation.py": 17.0,  # five seeds
-    "tests/integration/test_cli_end_to_end.py": 13.0,
-    "tests/validation/test_opensim_forward.py": 12.0,
-    "tests/validation/test_opensim_static_optimization.py[paper]": 9.0,
-    "tests/validation/test_calibration_validation.py": 9.0,
-    "tests/unit/test_plots.py": 6.0,  # with test_report.py: synthetic_figures
-    "tests/unit/test_report.py": 2.0,
-    "tests/unit/test_design.py": 7.0,
-    "tests/validation/test_anatomy_opensim.py[rajagopal2016]": 6.5,
-    "tests/integration/test_cli.py": 6.0,
-    "tests/validation/test_anatomy_opensim.py[falisse2019_subject1]": 5.5,
+    "tests/validation/test_opensim_forward.py": 20.0,  # two forward runs (the CLI's is shared)
+    "tests/validation/test_opensim_static_optimization.py[subject]": 11.6,  # calibration + OpenSim SO
+    "tests/unit/test_plots.py": 10.0,  # with test_report.py: synthetic_figures
+    "tests/unit/test_report.py": 1.0,
+    "tests/validation/test_calibration_emg_validation.py": 9.2,  # five seeds
+    "tests/unit/test_calibration.py": 9.2,
+    "tests/validation/test_opensim_static_optimization.py[paper]": 6.0,
+    "tests/integration/test_output_safety.py": 5.9,  # three `exotendon run` subprocesses
+    "tests/integration/test_cli_end_to_end.py": 5.6,
+    "tests/validation/test_anatomy_opensim.py[rajagopal2016]": 5.5,
     "tests/integration/test_bad_inputs.py": 5.0,  # the session's default calibration
-    "tests/integration/test_report_browser.py": 5.0,  # default calibration + sweep, Chromium
-    "tests/integration/test_output_safety.py": 5.0,
-    "src/exotendon/calibration/api.py": 4.5,  # doctests: calibrate, calibrate_seeds, compare_variants
-    "tests/integration/test_opensim_cli.py": 4.5,
-    "tests/validation/test_opensim_metabolics.py": 4.4,
-    # 2-worker dask cluster, population, sensitivity: ~22 CPU s, but weighted to run mid-run, once
+    "tests/integration/test_report_browser.py": 4.8,  # default calibration + sweep, Chromium
+    "tests/validation/test_anatomy_opensim.py[falisse2019_subject1]": 4.6,
+    "tests/integration/test_cli.py": 4.0,
+    # 2-worker dask cluster, population, sensitivity: ~18 CPU s, but weighted to run mid-run, once
     # the first worker has compiled the sweep kernels: run first in a fresh checkout, its two
     # dask workers compiled them again each (51 instead of 22 CPU s)
     "tests/integration/test_population_cluster.py": 3.8,
-    "tests/unit/test_path_geometry.py": 3.7,
-    "tests/unit/test_muscle_set.py": 3.5,
-    "src/exotendon/design.py": 3.0,  # doctests: design_map, sensitivity
-    "tests/unit/test_population.py": 3.0,
-    "tests/unit/test_calibration_no_emg.py": 2.5,
-    "tests/unit/test_stiffness_sweep.py": 2.2,
-    "src/exotendon/opensim/crosscheck.py": 1.7,
-    "tests/unit/test_curves.py": 1.5,
-    "tests/unit/test_layers.py": 1.3,
-    "tests/unit/test_study.py": 1.2,
-    "tests/unit/test_sweep_reference.py": 1.1,
-    "src/exotendon/stiffness_sweep.py": 1.0,
-    "tests/validation/test_datasets.py": 1.0,
+    "tests/unit/test_path_geometry.py": 3.2,
+    "tests/unit/test_study.py": 3.1,
+    "tests/validation/test_calibration_validation.py": 3.0,
+    "tests/unit/test_design.py": 2.8,
+    "src/exotendon/calibration/api.py": 2.3,  # doctests: calibrate, calibrate_seeds, compare_variants
+    "tests/unit/test_population.py": 2.3,
+    "tests/integration/test_opensim_cli.py": 2.1,
+    "src/exotendon/design.py": 1.8,  # doctests: design_map, sensitivity
+    "tests/unit/test_calibration_hybrid.py": 1.6,
+    "tests/unit/test_stiffness_sweep.py": 1.6,
+    "tests/unit/test_muscle_set.py": 1.5,
+    "tests/unit/test_layers.py": 1.5,
+    "src/exotendon/opensim/crosscheck.py": 1.4,
+    "tests/unit/test_curves.py": 1.4,
+    "tests/unit/test_calibration_no_emg.py": 1.2,
     "tests/unit/test_redistribution.py": 1.0,  # ~13 CPU s with a cold numba cache (compiles the QP kernels)
+    "tests/validation/test_datasets.py": 0.9,
+    "tests/unit/test_sweep_reference.py": 0.7,
+    "src/exotendon/stiffness_sweep.py": 0.7,
+    "tests/validation/test_opensim_metabolics.py": 0.3,
 }
 
 #: Modules whose units of work are their module fixture's parameters.
