@@ -205,7 +205,8 @@ def default_sweep_static_optimization(session_cache, default_calibration):
 # module fixtures (calibrations, OpenSim runs) are computed once. Refinements, for two
 # workers that finish together:
 #
-# - the modules of SAME_WORKER that share an expensive session fixture are one unit of work;
+# - the modules of SAME_WORKER that share an expensive session fixture (or numba kernels to
+#   compile) are one unit of work;
 # - the modules of SPLIT_BY_PARAMETER are split by the parameter of their module fixture (the
 #   id in brackets): each anatomy of test_opensim_static_optimization.py is one unit of work, so
 #   its two calibrations + OpenSim runs can go to two workers (a module fixture parametrized
@@ -258,7 +259,7 @@ HEAVY_MODULES: dict[str, float] = {
     "src/exotendon/opensim/crosscheck.py": 1.4,
     "tests/unit/test_curves.py": 1.4,
     "tests/unit/test_calibration_no_emg.py": 1.2,
-    "tests/unit/test_redistribution.py": 1.0,  # ~13 CPU s with a cold numba cache (compiles the QP kernels)
+    "tests/unit/test_redistribution.py": 1.0,  # ~20 CPU s with a cold numba cache (SAME_WORKER)
     "tests/validation/test_datasets.py": 0.9,
     "tests/unit/test_sweep_reference.py": 0.7,
     "src/exotendon/stiffness_sweep.py": 0.7,
@@ -275,6 +276,12 @@ SPLIT_BY_PARAMETER = frozenset({
 SAME_WORKER = {
     "tests/unit/test_plots.py": "synthetic_figures",
     "tests/unit/test_report.py": "synthetic_figures",
+    # numba: with a cold cache (a fresh checkout, CI) test_redistribution.py compiles the QP
+    # kernels (~20 CPU s), ~8 s of them the static-optimization kernels that the subject's SO
+    # sweep compiles too; in one unit (it runs first, tests/unit before tests/validation) they
+    # are compiled once and early, not twice at once on two workers, nor as a 13-s tail at the
+    # end of the run (measured on a fresh clone, 2026-12-16). ~1 CPU s with a warm cache.
+    "tests/unit/test_redistribution.py": "tests/validation/test_opensim_static_optimization.py[subject]",
 }
 
 #: Heavy units that call no compiled sweep kernel (calibrations, OpenSim path sampling): the
@@ -305,7 +312,7 @@ def pytest_xdist_make_scheduler(config, log):
 
         @staticmethod
         def _weight(scope: str) -> float:
-            modules = [m for m, group in SAME_WORKER.items() if group == scope] or [scope]
+            modules = [scope] + [m for m, group in SAME_WORKER.items() if group == scope]
             return sum(HEAVY_MODULES.get(m, HEAVY_MODULES.get(m.split("[")[0], 0.0)) for m in modules)
 
         def _assign_work_unit(self, node) -> None:
