@@ -32,6 +32,15 @@ read-only):
   its ``sweep(cal, [0.0, 30.0])``.
 - ``quick_calibration``: ``calibrate(load_gait(), CalibrationSettings(popsize=4, maxiter=3))``, a
   short real calibration of the default model.
+- ``paper_variant_calibration``: ``calibrate(load_gait(), variant="paper")`` (seed 0), the
+  paper's 8-unknown calibration, the same computation as the docstring examples that call it
+  (see the next item).
+- Docstring examples that call ``calibrate(...)`` (``from exotendon.calibration import calibrate``)
+  share identical calls: within a doctest, ``exotendon.calibration.calibrate`` computes each
+  distinct call (the inputs' :func:`tests.session_cache.fingerprint`) once per session
+  (:func:`cached_calibrate`), as the fixtures do; e.g. ``calibrate(load_gait(),
+  variant="paper")`` of four examples and ``paper_variant_calibration`` is one calibration. A
+  call with a ``progress`` callback, or with inputs the fingerprint cannot read, runs as usual.
 - ``default_sweep``: ``sweep(default_calibration)``, the default seed-redistribution sweep
   (0…1000 N·m/rad in steps of 10).
 - ``default_sweep_static_optimization``: the same grid with ``redistribution="static_optimization"``.
@@ -180,6 +189,51 @@ def quick_calibration(session_cache, default_gait):
 
     return session_cache.get("calibration-quick-popsize4-maxiter3",
                              lambda: calibrate(default_gait, CalibrationSettings(popsize=4, maxiter=3)))
+
+
+def cached_calibrate(session_cache, gait, *args, **kwargs):
+    """``calibrate(gait, *args, **kwargs)``, computed once per session for every identical call
+    (``session_cache`` keyed by the fingerprint of the inputs: the same inputs bit for bit)."""
+    from exotendon.calibration import api
+    from tests.session_cache import fingerprint
+
+    key = "calibrate-" + fingerprint(gait, args, kwargs)
+    return session_cache.get(key, lambda: api.calibrate(gait, *args, **kwargs))
+
+
+@pytest.fixture(scope="session")
+def paper_variant_calibration(session_cache, default_gait):
+    """``calibrate(load_gait(), variant="paper")`` (seed 0): the paper's calibration of the default
+    cycle, computed once per session (with the docstring examples that make the same call)."""
+    return cached_calibrate(session_cache, default_gait, variant="paper")
+
+
+@pytest.fixture(autouse=True)
+def _doctests_share_identical_calibrations(request: pytest.FixtureRequest):
+    """Doctests that call ``calibrate(``: identical calls computed once per session (see the
+    module docstring)."""
+    if type(request.node).__name__ != "DoctestItem" or not any(
+            "calibrate(" in ex.source for ex in request.node.dtest.examples):
+        yield
+        return
+    import exotendon.calibration as package
+
+    cache = request.getfixturevalue("session_cache")
+    real = package.calibrate
+
+    def calibrate(gait, *args, **kwargs):
+        if kwargs.get("progress") is not None:
+            return real(gait, *args, **kwargs)
+        try:
+            return cached_calibrate(cache, gait, *args, **kwargs)
+        except TypeError as error:  # an input the fingerprint cannot read
+            if "fingerprint" not in str(error):
+                raise
+            return real(gait, *args, **kwargs)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(package, "calibrate", calibrate)
+        yield
 
 
 @pytest.fixture(scope="session")

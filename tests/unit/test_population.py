@@ -85,11 +85,9 @@ def test_templates_of_the_shared_data(shared_data):
 
 
 @pytest.fixture(scope="module")
-def paper_calibration():
-    from exotendon.calibration import calibrate
-    from exotendon.gait import load_gait
-
-    return calibrate(load_gait(), variant="paper")
+def paper_calibration(paper_variant_calibration):
+    # root conftest.py: calibrate(load_gait(), variant="paper"), once per session
+    return paper_variant_calibration
 
 
 def test_energy_map_equals_the_sweep(paper_calibration):

@@ -116,8 +116,11 @@ def test_improved_model_moment_is_muscles_plus_passive(which, request):
     )
 
 
-def test_paper_variant_on_the_default_cycle_is_recorded(default_gait, improved, improved_paper, record_property):
-    paper = C.calibrate(default_gait, variant="paper", seed=0)
+def test_paper_variant_on_the_default_cycle_is_recorded(paper_variant_calibration, improved, improved_paper,
+                                                        record_property):
+    # root conftest.py: calibrate(load_gait(), variant="paper"), seed 0, once per session
+    paper = paper_variant_calibration
+    assert (paper.settings.variant, paper.settings.seed) == ("paper", 0)
     _record(record_property, "default.paper", paper)
     m = paper.metrics
     assert m.n_unknowns_h == 8
