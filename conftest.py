@@ -193,12 +193,11 @@ def quick_calibration(session_cache, default_gait):
 
 def cached_calibrate(session_cache, gait, *args, **kwargs):
     """``calibrate(gait, *args, **kwargs)``, computed once per session for every identical call
-    (``session_cache`` keyed by the fingerprint of the inputs: the same inputs bit for bit)."""
+    (:func:`tests.session_cache.cached_call`: keyed by the fingerprint of the inputs)."""
     from exotendon.calibration import api
-    from tests.session_cache import fingerprint
+    from tests.session_cache import cached_call
 
-    key = "calibrate-" + fingerprint(gait, args, kwargs)
-    return session_cache.get(key, lambda: api.calibrate(gait, *args, **kwargs))
+    return cached_call(session_cache, "calibrate", api.calibrate, gait, *args, **kwargs)
 
 
 @pytest.fixture(scope="session")

@@ -129,6 +129,13 @@ def session_folder(config: Any, basetemp: Path) -> Path | None:
     return basetemp.parent / f"exotendon-session-cache-{workerinput['testrunuid']}"
 
 
+def cached_call(cache: SessionCache, name: str, function: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+    """``function(*args, **kwargs)`` through ``cache``: computed once per session for every call
+    of ``name`` with the same inputs bit for bit (the key is ``name`` and :func:`fingerprint` of
+    the arguments; keyword order does not matter). ``function`` is what computes on a miss."""
+    return cache.get(f"{name}-{fingerprint(args, kwargs)}", lambda: function(*args, **kwargs))
+
+
 def fingerprint(*values: Any) -> str:
     """A SHA-256 of ``values`` that is equal exactly when the values are equal, bit for bit.
 
