@@ -79,15 +79,20 @@ def ours(calibration):
     return sweep(calibration, np.array(STIFFNESS), redistribution="static_optimization")
 
 
-#: IPOPT iteration limit of the knee-free OpenSim runs (``theirs``); the exporter's default is
-#: ``SO_MAX_ITERATIONS`` = 200. Where the hip is unreachable (subject anatomy, J = 200 and 600)
-#: IPOPT fails either way, and its iterations 100-200 there cost ~9 of the run's ~11 s while
-#: changing nothing that these tests read: with 100 instead of 200 every variable of ``theirs``
-#: is bit-identical on both anatomies (activations, forces, spring moment, the samples OpenSim
-#: logs as failed, ...) except the hip and knee reserves at 2 + 6 of the samples OpenSim logs
-#: as failed (measured 2026-12-16, OpenSim 4.6), which no test reads (the reserves are compared
-#: only where OpenSim found a solution). So the comparisons are the same, as strict, as with 200.
-#: The knee-balance runs keep 200: there 100 iterations change the answers.
+#: IPOPT iteration limit of the OpenSim runs here; the exporter's default is
+#: ``SO_MAX_ITERATIONS`` = 200. Where the muscles cannot balance a sample (subject anatomy,
+#: J = 200 and 600) IPOPT fails either way, and its iterations 100-200 there cost ~9 of the
+#: knee-free run's ~11 s (~1.5 of the knee-balance run's ~4 s) while changing nothing that these
+#: tests read (measured 2026-12-16, OpenSim 4.6, both anatomies, against 200):
+#:
+#: * knee free (``theirs``): every variable bit-identical (activations, forces, spring moment,
+#:   the samples OpenSim logs as failed, ...) except the hip and knee reserves at 2 + 6 of the
+#:   samples OpenSim logs as failed, where no test reads a reserve (they are compared only
+#:   where OpenSim found a solution);
+#: * knee balance: bit-identical at every sample where our knee-balance QP is feasible, the
+#:   only samples that test compares (on the paper's model, at every sample).
+#:
+#: So the comparisons are the same, and as strict, as with 200.
 THEIRS_MAX_ITERATIONS = 100
 
 
@@ -122,7 +127,7 @@ def test_knee_balance_mode_matches_opensim_where_feasible(calibration, tmp_path,
     ours_k = sweep(calibration, np.array(STIFFNESS), redistribution="static_optimization",
                    knee_balance=True)
     theirs_k = oi.opensim_stiffness_sweep(calibration, STIFFNESS, knee_balance=True,
-                                          directory=tmp_path)
+                                          directory=tmp_path, max_iterations=THEIRS_MAX_ITERATIONS)
     feasible = ours_k["feasible"].values
     assert feasible.mean() > MIN_KNEE_BALANCE_FEASIBLE[calibration.settings.anatomy]
     f_ours = ours_k["mtu_force"].transpose("stiffness", "muscle", "cycle").values
