@@ -313,6 +313,7 @@ HEAVY_MODULES: dict[str, float] = {
     "tests/unit/test_curves.py": 1.4,
     "tests/unit/test_calibration_no_emg.py": 1.2,
     "tests/unit/test_redistribution.py": 1.0,  # ~20 CPU s with a cold numba cache (SAME_WORKER)
+    "tests/unit/test_so_kernel.py": 2.6,  # ~15 CPU s with a cold numba cache (SAME_WORKER)
     "tests/validation/test_datasets.py": 0.9,
     "tests/unit/test_sweep_reference.py": 0.7,
     "src/exotendon/stiffness_sweep.py": 0.7,
@@ -335,6 +336,9 @@ SAME_WORKER = {
     # are compiled once and early, not twice at once on two workers, nor as a 13-s tail at the
     # end of the run (measured on a fresh clone, 2026-12-16). ~1 CPU s with a warm cache.
     "tests/unit/test_redistribution.py": "tests/validation/test_opensim_static_optimization.py[subject]",
+    # the same for the fused static-optimization kernels (_so_jit, issue 13): ~13 CPU s to
+    # compile with a cold cache, ~2.6 s warm
+    "tests/unit/test_so_kernel.py": "tests/validation/test_opensim_static_optimization.py[subject]",
 }
 
 #: Heavy units that call no compiled sweep kernel (calibrations, OpenSim path sampling): the
