@@ -32,6 +32,15 @@ read-only):
   its ``sweep(cal, [0.0, 30.0])``.
 - ``quick_calibration``: ``calibrate(load_gait(), CalibrationSettings(popsize=4, maxiter=3))``, a
   short real calibration of the default model.
+- ``paper_variant_calibration``: ``calibrate(load_gait(), variant="paper")`` (seed 0), the
+  paper's 8-unknown calibration, the same computation as the docstring examples that call it
+  (see the next item).
+- Docstring examples that call ``calibrate(...)`` (``from exotendon.calibration import calibrate``)
+  share identical calls: within a doctest, ``exotendon.calibration.calibrate`` computes each
+  distinct call (the inputs' :func:`tests.session_cache.fingerprint`) once per session
+  (:func:`cached_calibrate`), as the fixtures do; e.g. ``calibrate(load_gait(),
+  variant="paper")`` of four examples and ``paper_variant_calibration`` is one calibration. A
+  call with a ``progress`` callback, or with inputs the fingerprint cannot read, runs as usual.
 - ``default_sweep``: ``sweep(default_calibration)``, the default seed-redistribution sweep
   (0…1000 N·m/rad in steps of 10).
 - ``default_sweep_static_optimization``: the same grid with ``redistribution="static_optimization"``.
@@ -182,6 +191,50 @@ def quick_calibration(session_cache, default_gait):
                              lambda: calibrate(default_gait, CalibrationSettings(popsize=4, maxiter=3)))
 
 
+def cached_calibrate(session_cache, gait, *args, **kwargs):
+    """``calibrate(gait, *args, **kwargs)``, computed once per session for every identical call
+    (:func:`tests.session_cache.cached_call`: keyed by the fingerprint of the inputs)."""
+    from exotendon.calibration import api
+    from tests.session_cache import cached_call
+
+    return cached_call(session_cache, "calibrate", api.calibrate, gait, *args, **kwargs)
+
+
+@pytest.fixture(scope="session")
+def paper_variant_calibration(session_cache, default_gait):
+    """``calibrate(load_gait(), variant="paper")`` (seed 0): the paper's calibration of the default
+    cycle, computed once per session (with the docstring examples that make the same call)."""
+    return cached_calibrate(session_cache, default_gait, variant="paper")
+
+
+@pytest.fixture(autouse=True)
+def _doctests_share_identical_calibrations(request: pytest.FixtureRequest):
+    """Doctests that call ``calibrate(``: identical calls computed once per session (see the
+    module docstring)."""
+    if type(request.node).__name__ != "DoctestItem" or not any(
+            "calibrate(" in ex.source for ex in request.node.dtest.examples):
+        yield
+        return
+    import exotendon.calibration as package
+
+    cache = request.getfixturevalue("session_cache")
+    real = package.calibrate
+
+    def calibrate(gait, *args, **kwargs):
+        if kwargs.get("progress") is not None:
+            return real(gait, *args, **kwargs)
+        try:
+            return cached_calibrate(cache, gait, *args, **kwargs)
+        except TypeError as error:  # an input the fingerprint cannot read
+            if "fingerprint" not in str(error):
+                raise
+            return real(gait, *args, **kwargs)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(package, "calibrate", calibrate)
+        yield
+
+
 @pytest.fixture(scope="session")
 def default_sweep(session_cache, default_calibration):
     """``sweep(default_calibration)``: the default sweep (seed redistribution, 0:1000:10 N·m/rad)."""
@@ -205,7 +258,8 @@ def default_sweep_static_optimization(session_cache, default_calibration):
 # module fixtures (calibrations, OpenSim runs) are computed once. Refinements, for two
 # workers that finish together:
 #
-# - the modules of SAME_WORKER that share an expensive session fixture are one unit of work;
+# - the modules of SAME_WORKER that share an expensive session fixture (or numba kernels to
+#   compile) are one unit of work;
 # - the modules of SPLIT_BY_PARAMETER are split by the parameter of their module fixture (the
 #   id in brackets): each anatomy of test_opensim_static_optimization.py is one unit of work, so
 #   its two calibrations + OpenSim runs can go to two workers (a module fixture parametrized
@@ -220,47 +274,50 @@ def default_sweep_static_optimization(session_cache, default_calibration):
 #   compiling the same kernels at the same time (~8 CPU s per kernel family and worker).
 
 #: Units of work (test modules, doctest modules, ``module[parameter]`` of SPLIT_BY_PARAMETER) by
-#: CPU seconds of a run with warm numba caches (the order is what counts; measured on wt-suite,
-#: issue 9, with the session cache of the root conftest). Unlisted units weigh 0 and keep
+#: CPU seconds of a run with warm numba caches (the order is what counts; measured on wt-suite2,
+#: issue 9, with the session cache of the root conftest; a session fixture's cost falls on the
+#: first unit that asks for it). Unlisted units weigh 0 and keep
 #: xdist's order, after these.
 HEAVY_MODULES: dict[str, float] = {
-    "tests/validation/test_opensim_static_optimization.py[subject]": 19.0,  # calibration + OpenSim SO
-    "tests/unit/test_calibration.py": 18.0,
-    "tests/validation/test_calibration_emg_validation.py": 17.0,  # five seeds
-    "tests/integration/test_cli_end_to_end.py": 13.0,
-    "tests/validation/test_opensim_forward.py": 12.0,
-    "tests/validation/test_opensim_static_optimization.py[paper]": 9.0,
-    "tests/validation/test_calibration_validation.py": 9.0,
-    "tests/unit/test_plots.py": 6.0,  # with test_report.py: synthetic_figures
-    "tests/unit/test_report.py": 2.0,
-    "tests/unit/test_design.py": 7.0,
-    "tests/validation/test_anatomy_opensim.py[rajagopal2016]": 6.5,
-    "tests/integration/test_cli.py": 6.0,
-    "tests/validation/test_anatomy_opensim.py[falisse2019_subject1]": 5.5,
+    "tests/validation/test_opensim_forward.py": 20.0,  # two forward runs (the CLI's is shared)
+    "tests/validation/test_opensim_static_optimization.py[subject]": 11.6,  # calibration + OpenSim SO
+    "tests/unit/test_plots.py": 10.0,  # with test_report.py: synthetic_figures
+    "tests/unit/test_report.py": 1.0,
+    "tests/validation/test_calibration_emg_validation.py": 9.2,  # five seeds
+    "tests/unit/test_calibration.py": 9.2,
+    "tests/validation/test_opensim_static_optimization.py[paper]": 6.0,
+    "tests/integration/test_output_safety.py": 5.9,  # three `exotendon run` subprocesses
+    "tests/integration/test_cli_end_to_end.py": 5.6,
+    "tests/validation/test_anatomy_opensim.py[rajagopal2016]": 5.5,
     "tests/integration/test_bad_inputs.py": 5.0,  # the session's default calibration
-    "tests/integration/test_report_browser.py": 5.0,  # default calibration + sweep, Chromium
-    "tests/integration/test_output_safety.py": 5.0,
-    "src/exotendon/calibration/api.py": 4.5,  # doctests: calibrate, calibrate_seeds, compare_variants
-    "tests/integration/test_opensim_cli.py": 4.5,
-    "tests/validation/test_opensim_metabolics.py": 4.4,
-    # 2-worker dask cluster, population, sensitivity: ~22 CPU s, but weighted to run mid-run, once
+    "tests/integration/test_report_browser.py": 4.8,  # default calibration + sweep, Chromium
+    "tests/validation/test_anatomy_opensim.py[falisse2019_subject1]": 4.6,
+    "tests/integration/test_cli.py": 4.0,
+    # 2-worker dask cluster, population, sensitivity: ~18 CPU s, but weighted to run mid-run, once
     # the first worker has compiled the sweep kernels: run first in a fresh checkout, its two
     # dask workers compiled them again each (51 instead of 22 CPU s)
     "tests/integration/test_population_cluster.py": 3.8,
-    "tests/unit/test_path_geometry.py": 3.7,
-    "tests/unit/test_muscle_set.py": 3.5,
-    "src/exotendon/design.py": 3.0,  # doctests: design_map, sensitivity
-    "tests/unit/test_population.py": 3.0,
-    "tests/unit/test_calibration_no_emg.py": 2.5,
-    "tests/unit/test_stiffness_sweep.py": 2.2,
-    "src/exotendon/opensim/crosscheck.py": 1.7,
-    "tests/unit/test_curves.py": 1.5,
-    "tests/unit/test_layers.py": 1.3,
-    "tests/unit/test_study.py": 1.2,
-    "tests/unit/test_sweep_reference.py": 1.1,
-    "src/exotendon/stiffness_sweep.py": 1.0,
-    "tests/validation/test_datasets.py": 1.0,
-    "tests/unit/test_redistribution.py": 1.0,  # ~13 CPU s with a cold numba cache (compiles the QP kernels)
+    "tests/unit/test_path_geometry.py": 3.2,
+    "tests/unit/test_study.py": 3.1,
+    "tests/validation/test_calibration_validation.py": 3.0,
+    "tests/unit/test_design.py": 2.8,
+    "src/exotendon/calibration/api.py": 2.3,  # doctests: calibrate, calibrate_seeds, compare_variants
+    "tests/unit/test_population.py": 2.3,
+    "tests/integration/test_opensim_cli.py": 2.1,
+    "src/exotendon/design.py": 1.8,  # doctests: design_map, sensitivity
+    "tests/unit/test_calibration_hybrid.py": 1.6,
+    "tests/unit/test_stiffness_sweep.py": 1.6,
+    "tests/unit/test_muscle_set.py": 1.5,
+    "tests/unit/test_layers.py": 1.5,
+    "src/exotendon/opensim/crosscheck.py": 1.4,
+    "tests/unit/test_curves.py": 1.4,
+    "tests/unit/test_calibration_no_emg.py": 1.2,
+    "tests/unit/test_redistribution.py": 1.0,  # ~20 CPU s with a cold numba cache (SAME_WORKER)
+    "tests/unit/test_so_kernel.py": 2.6,  # ~15 CPU s with a cold numba cache (SAME_WORKER)
+    "tests/validation/test_datasets.py": 0.9,
+    "tests/unit/test_sweep_reference.py": 0.7,
+    "src/exotendon/stiffness_sweep.py": 0.7,
+    "tests/validation/test_opensim_metabolics.py": 0.3,
 }
 
 #: Modules whose units of work are their module fixture's parameters.
@@ -273,6 +330,15 @@ SPLIT_BY_PARAMETER = frozenset({
 SAME_WORKER = {
     "tests/unit/test_plots.py": "synthetic_figures",
     "tests/unit/test_report.py": "synthetic_figures",
+    # numba: with a cold cache (a fresh checkout, CI) test_redistribution.py compiles the QP
+    # kernels (~20 CPU s), ~8 s of them the static-optimization kernels that the subject's SO
+    # sweep compiles too; in one unit (it runs first, tests/unit before tests/validation) they
+    # are compiled once and early, not twice at once on two workers, nor as a 13-s tail at the
+    # end of the run (measured on a fresh clone, 2026-12-16). ~1 CPU s with a warm cache.
+    "tests/unit/test_redistribution.py": "tests/validation/test_opensim_static_optimization.py[subject]",
+    # the same for the fused static-optimization kernels (_so_jit, issue 13): ~13 CPU s to
+    # compile with a cold cache, ~2.6 s warm
+    "tests/unit/test_so_kernel.py": "tests/validation/test_opensim_static_optimization.py[subject]",
 }
 
 #: Heavy units that call no compiled sweep kernel (calibrations, OpenSim path sampling): the
@@ -303,7 +369,7 @@ def pytest_xdist_make_scheduler(config, log):
 
         @staticmethod
         def _weight(scope: str) -> float:
-            modules = [m for m, group in SAME_WORKER.items() if group == scope] or [scope]
+            modules = [scope] + [m for m, group in SAME_WORKER.items() if group == scope]
             return sum(HEAVY_MODULES.get(m, HEAVY_MODULES.get(m.split("[")[0], 0.0)) for m in modules)
 
         def _assign_work_unit(self, node) -> None:
