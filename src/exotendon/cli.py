@@ -53,7 +53,7 @@ from . import __version__
 from ._files import StagedFolder, refuse_special_file
 from .cli_guards import (
     SIGNAL_EXIT_BASE, CliInputError, Interrupted, check_memory, design_message, in_terms_of, require_replaceable_osim, run_inputs,
-    signals_interrupt, user_path,
+    StagedOutput, raise_if_interrupted, signals_interrupt, user_path,
 )
 from .cli_progress import ProgressDisplay
 from .cli_verify import register as register_verify
@@ -150,18 +150,19 @@ def _console() -> Any:
 
 def _Progress(quiet: bool) -> ProgressDisplay:  # noqa: N802  (was a class; the console is this module's seam)
     """The progress display of a command (:class:`exotendon.cli_progress.ProgressDisplay`) on
-    :func:`_console`."""
-    return ProgressDisplay(quiet, lambda: _console())
+    :func:`_console`; a signal whose exception was swallowed stops the run at its next stage
+    (:func:`~exotendon.cli_guards.raise_if_interrupted`)."""
+    return ProgressDisplay(quiet, lambda: _console(), checkpoint=raise_if_interrupted)
 
 
 # ----------------------------------------------------------------------------- output staging
 
 
 def _staging(out: Path, force: bool, inputs: Sequence[tuple[str, Any]] = ()) -> StagedFolder:
-    """Write into ``.<name>.partial-*`` beside ``out``; rename to ``out`` on success only
-    (:class:`exotendon._files.StagedFolder`, messages naming ``--out``). ``--force`` replaces
-    only a folder exotendon wrote (its marker file), and never one that holds an input."""
-    return StagedFolder(out, force, label="--out", overwrite_hint="use --force to replace it", inputs=inputs)
+    """Write into ``.<name>.partial-*`` beside ``out``; rename to ``out`` on success only, never
+    after a signal (:class:`exotendon.cli_guards.StagedOutput`, messages naming ``--out``). ``--force``
+    replaces only a folder exotendon wrote (its marker file), and never one that holds an input."""
+    return StagedOutput(out, force, label="--out", overwrite_hint="use --force to replace it", inputs=inputs)
 
 
 # ----------------------------------------------------------------------------- helpers

@@ -16,12 +16,13 @@ import contextlib
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Iterator, Optional
 
+from ._files import StagedFolder
 from .errors import ExotendonError
 
 if TYPE_CHECKING:  # pragma: no cover
     from .config import StudySettings
 
-__all__ = ["check_memory", "in_terms_of", "user_path", "SIGNAL_EXIT_BASE", "Interrupted", "signals_interrupt", "run_inputs", "require_replaceable_osim",
+__all__ = ["check_memory", "in_terms_of", "user_path", "SIGNAL_EXIT_BASE", "Interrupted", "signals_interrupt", "raise_if_interrupted", "StagedOutput", "run_inputs", "require_replaceable_osim",
            "design_message", "CliInputError"]
 
 #: Exit code of a run stopped by a signal: 128 + the signal number (SIGINT 130, SIGTERM 143,
@@ -44,26 +45,46 @@ class Interrupted(BaseException):
         self.signum = signum
 
 
+#: The signal caught by the active :func:`signals_interrupt` (None: none, or none active).
+_PENDING: dict[str, Optional[int]] = {"signum": None}
+
+
 @contextlib.contextmanager
 def signals_interrupt() -> Iterator[None]:
     """While the CLI runs, SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted` (once: a second
-    signal during the clean-up is ignored). Outside the main thread nothing changes."""
+    signal during the clean-up is ignored). Outside the main thread nothing changes.
+
+    Python runs a signal handler between two bytecodes of the main thread, which may be inside a
+    finalizer (``__del__``) or a callback from C, where a raised exception cannot propagate: the
+    interpreter reports it as "Exception ignored in …" and carries on. So the signal is also
+    recorded: such an :class:`Interrupted` is not printed (``sys.unraisablehook``), and
+    :func:`raise_if_interrupted` raises it again where the run checks (each progress report, and
+    before the staged output folder is renamed), so a run stopped by a signal never writes its
+    output nor exits 0."""
     import signal
+    import sys
     import threading
 
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    state = {"fired": False}
 
     def handler(signum: int, frame: Any) -> None:
-        if state["fired"]:
+        if _PENDING["signum"] is not None:
             return
-        state["fired"] = True
+        _PENDING["signum"] = signum
         raise Interrupted(signum)
+
+    previous_hook = sys.unraisablehook
+
+    def unraisable(info: Any) -> None:
+        if not isinstance(info.exc_value, Interrupted):  # ours is re-raised by raise_if_interrupted
+            previous_hook(info)
 
     names = [n for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)]
     previous = {}
+    _PENDING["signum"] = None
+    sys.unraisablehook = unraisable
     for name in names:
         signum = getattr(signal, name)
         previous[signum] = signal.signal(signum, handler)
@@ -72,6 +93,36 @@ def signals_interrupt() -> Iterator[None]:
     finally:
         for signum, old in previous.items():
             signal.signal(signum, old)
+        sys.unraisablehook = previous_hook
+        _PENDING["signum"] = None
+
+
+def raise_if_interrupted() -> None:
+    """Raise :class:`Interrupted` if the active :func:`signals_interrupt` caught a signal whose
+    exception was swallowed (see there); else do nothing.
+
+    Examples
+    --------
+    >>> raise_if_interrupted()  # no signal caught
+    """
+    signum = _PENDING["signum"]
+    if signum is not None:
+        raise Interrupted(signum)
+
+
+class StagedOutput(StagedFolder):
+    """The command line's :class:`~exotendon._files.StagedFolder`: not renamed to its output
+    folder after a signal whose exception was swallowed (:func:`raise_if_interrupted`), but
+    removed, and the run ends as interrupted."""
+
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:
+        if exc_type is None:
+            try:
+                raise_if_interrupted()
+            except Interrupted as stop:
+                super().__exit__(Interrupted, stop, None)  # removes the staged folder
+                raise
+        super().__exit__(exc_type, exc, tb)
 
 
 def run_inputs(cfg: "StudySettings", config: Optional[Path], **more: Any) -> list[tuple[str, Any]]:

@@ -27,8 +27,9 @@ class ProgressDisplay:
     that fills when they finish.  Without a display no callback is passed to the API at all.
     """
 
-    def __init__(self, quiet: bool, console: Callable[[], Any]) -> None:
+    def __init__(self, quiet: bool, console: Callable[[], Any], checkpoint: Callable[[], None] = lambda: None) -> None:
         self.quiet = quiet
+        self.checkpoint = checkpoint  # called as each stage starts and ends, and at each report
         self.console = None if quiet else console()
         self.enabled = self.console is not None and bool(self.console.is_terminal)
         self._progress: Any = None
@@ -55,17 +56,21 @@ class ProgressDisplay:
     def stage(self, description: str) -> Iterator[Optional[Callable[[str, float], None]]]:
         """A bar for one stage; yields the ``progress(stage, fraction)`` callback to hand to the
         API (None when there is no display), and fills the bar when the stage ends."""
+        self.checkpoint()
         if self._progress is None:
             yield None
+            self.checkpoint()
             return
         progress = self._progress
         task = progress.add_task(description, total=1.0)
 
         def callback(sub_stage: str, fraction: float) -> None:
+            self.checkpoint()
             progress.update(task, completed=min(max(float(fraction), 0.0), 1.0),
                             description=f"{description}: {sub_stage}")
 
         yield callback
+        self.checkpoint()
         progress.update(task, completed=1.0, description=f"{description} [green]done")
 
     @staticmethod
