@@ -103,188 +103,196 @@ EXTENSORS_RESIST = 1
 NO_FLEXOR_DEMAND = 2
 
 
-# rows of the seed rule's scratch ``ws`` (14, M) (no array views in the per-sample loop): the
-# inputs (baseline, moment at a = 0, at a = 1), then the working rows and the result
+# rows of the seed rule's scratch ``ws`` (14, M): the inputs (baseline, moment at a = 0, at
+# a = 1), then the working rows and the result
 _LO, _HI, _AF, _NEWF, _W1, _W2, _ROOM, _GIVEN, _MORE, _OPEN, _COL = range(3, 14)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _water_fill(ws, amount, w_row, room_row, given_row, g, rounds, unmet):
-    """Share ``amount`` ≥ 0 among ``g`` muscles in proportion to the weights ``ws[w_row]`` ≥ 0,
-    each capped at its room ``ws[room_row]``; a capped muscle's excess goes to the others in
-    their proportions (at most ``rounds`` rounds). Writes the shares into ``ws[given_row]``; the
-    arithmetic of the NumPy water-filling it replaces, on one sample. Returns Σ shares."""
-    for k in range(g):
-        ws[given_row, k] = 0.0
-    left = 0.0 if amount <= unmet else amount
-    if not left > 0.0:
-        return 0.0
-    for k in range(g):
-        ws[_OPEN, k] = 1.0 if (ws[w_row, k] > 0.0 and ws[room_row, k] > 0.0) else 0.0
-    for _ in range(rounds):
-        w_sum = 0.0
-        for k in range(g):
-            w_sum += ws[w_row, k] if ws[_OPEN, k] > 0.0 else 0.0
-        scale = left / w_sum if w_sum > 0.0 else 0.0
-        step_sum = 0.0
-        for k in range(g):
-            wk = ws[w_row, k] if ws[_OPEN, k] > 0.0 else 0.0
-            step = min(wk * scale, ws[room_row, k] - ws[given_row, k])
-            ws[given_row, k] += step
-            step_sum += step
-        left = left - step_sum
-        if left <= unmet * (1.0 + amount):
-            left = 0.0
-        any_open = False
-        for k in range(g):
-            if ws[_OPEN, k] > 0.0 and not ws[given_row, k] < ws[room_row, k]:
-                ws[_OPEN, k] = 0.0
-            any_open = any_open or ws[_OPEN, k] > 0.0
-        if not (left > 0.0 and any_open):
-            break
-    total = 0.0
-    for k in range(g):
-        total += ws[given_row, k]
-    return total
-
-
 @njit(cache=True, error_model="numpy")
-def seed_sample(m_j, fi, ei, unmet, ws):
-    """The bounded seed rule (``redistribution.bounded_seed``) at one sample, on the scratch
-    ``ws`` (14, M): its rows 0, 1, 2 hold on entry the baseline, the moment at a = 0 and at
-    a = 1 of each muscle [N·m]; ``m_j`` is the spring moment, ``fi`` / ``ei`` the flexor and
-    extensor indices. On return row :data:`_COL` holds the new moments. Returns (shortfall,
-    flexor demand T, extensor extra, branch)."""
-    n_m = fi.size + ei.size
+def seed_pass(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, shortfall, branch, demand, extra,
+              visited):
+    """The bounded seed rule (``redistribution.bounded_seed``) at the samples ``dirty`` (K, N) of the
+    stiffness rows ``rows`` (and marks them clean): spring moment ``m_j`` (K, N), baseline ``base``
+    and moment at a = 0 ``low`` (M, N), at a = 1 ``arm`` (M, N) × ``high`` (K, M, N) [N·m];
+    ``fi`` / ``ei`` the flexor and extensor indices. Writes the new moments into ``moment``
+    (K, M, N), ``shortfall`` and ``branch`` (K, N), and when ``demand`` is (K, N) (not empty) the
+    flexor demand T and the extensor extra into ``demand``, ``extra``; each visited sample as
+    r·N + n into ``visited``. Returns the number visited.
+
+    One sample at a time on the named rows of one scratch array, all in this one function: the
+    water-filling (a muscle group's share of an amount in proportion to weights, each capped at its
+    room, the excess of a capped muscle going to the others; at most M rounds) is the loop over
+    the rule's four fills (extensors by active extension or capacity, then by capacity; flexors
+    likewise for a negative spring moment). A call per sample, or per fill, cost 20–30 % more in
+    the reference counting of the arrays passed."""
+    n_m, n = base.shape
     nf, ne = fi.size, ei.size
-    # rows 0..2 are the inputs (base, q, h); keep them and work on the others
-    for i in range(n_m):
-        b, q, h = ws[0, i], ws[1, i], ws[2, i]
-        lo, hi = min(q, h), max(q, h)
-        ws[_LO, i] = lo
-        ws[_HI, i] = hi
-        c = min(max(b, lo), hi)
-        # a baseline outside its range by round-off only, or by less than the calibration's
-        # activation tolerance (BASELINE_SLACK of the a = 0 … 1 range), is inside
-        d = abs(c - b)
-        ws[_COL, i] = b if (d <= unmet * (1.0 + abs(b)) or d <= BASELINE_SLACK * (hi - lo)) else c
-    pos = max(m_j, 0.0)
-    neg = max(-m_j, 0.0)
-    t = 0.0
-    for k in range(nf):
-        i = fi[k]
-        ws[_AF, k] = max(ws[_COL, i] - ws[1, i], 0.0)
-        t += ws[_AF, k]
-    absorbed = min(pos, t)
-    fraction = absorbed / t if t > 0.0 else 0.0
-    for k in range(nf):
-        ws[_NEWF, k] = ws[_COL, fi[k]] - ws[_AF, k] * fraction
-    rest = pos - absorbed
-    active_sum = 0.0
-    for k in range(ne):
-        i = ei[k]
-        ws[_W1, k] = max(ws[1, i] - ws[_COL, i], 0.0)  # active extension
-        ws[_W2, k] = max(ws[1, i] - ws[2, i], 0.0)  # capacity
-        ws[_ROOM, k] = max(ws[_COL, i] - ws[_LO, i], 0.0)
-        active_sum += ws[_W1, k]
-    extra = _water_fill(ws, rest, _W1 if active_sum > 0.0 else _W2, _ROOM, _GIVEN, ne, n_m, unmet)
-    # what the active extensors cannot take goes to any extensor with room, by capacity
-    for k in range(ne):
-        ws[_ROOM, k] = ws[_ROOM, k] - ws[_GIVEN, k]
-    _water_fill(ws, max(rest - extra, 0.0), _W2, _ROOM, _MORE, ne, n_m, unmet)
-    extra = 0.0
-    clipped = 0.0
-    for i in range(n_m):
-        clipped += ws[0, i] - ws[_COL, i]
-    for k in range(ne):
-        taken = ws[_GIVEN, k] + ws[_MORE, k]
-        extra += taken
-        ws[_COL, ei[k]] = ws[_COL, ei[k]] - taken
-    added_sum = 0.0
-    if neg > 0.0:  # a negative spring moment: the flexors add flexion up to a = 1
-        for k in range(nf):
-            i = fi[k]
-            ws[_W2, k] = max(ws[2, i] - ws[1, i], 0.0)  # capacity
-            ws[_ROOM, k] = max(ws[_HI, i] - ws[_NEWF, k], 0.0)
-        s1 = _water_fill(ws, neg, _AF if t > 0.0 else _W2, _ROOM, _GIVEN, nf, n_m, unmet)
-        for k in range(nf):
-            ws[_ROOM, k] = ws[_ROOM, k] - ws[_GIVEN, k]
-        _water_fill(ws, max(neg - s1, 0.0), _W2, _ROOM, _MORE, nf, n_m, unmet)
-        for k in range(nf):
-            added = ws[_GIVEN, k] + ws[_MORE, k]
-            added_sum += added
-            ws[_NEWF, k] += added
-    for k in range(nf):
-        ws[_COL, fi[k]] = ws[_NEWF, k]
-    unmet_ext = rest - extra
-    if unmet_ext <= unmet * (1.0 + rest):
-        unmet_ext = 0.0
-    unmet_flex = neg - added_sum
-    if unmet_flex <= unmet * (1.0 + neg):
-        unmet_flex = 0.0
-    shortfall = clipped - unmet_ext + unmet_flex
-    if t <= 0.0:
-        branch = NO_FLEXOR_DEMAND
-    elif pos <= t:
-        branch = FLEXORS_ABSORB
-    else:
-        branch = EXTENSORS_RESIST
-    return shortfall, t, extra, branch
-
-
-@njit(cache=True, error_model="numpy")
-def seed_rows(base, m_j, low, high, fi, ei, unmet):
-    """:func:`seed_sample` of every sample of MUSCLES-FIRST 2-D arrays ``base``, ``low``,
-    ``high`` (M, S) and ``m_j`` (S,): (new (M, S), shortfall, flexor demand, extra, branch)."""
-    n_m, s = base.shape
-    new = np.empty((n_m, s))
-    out = np.empty((3, s))
-    branch = np.empty(s, dtype=np.int8)
+    keep = demand.shape[0] > 0
     ws = np.empty((14, n_m))
-    for r in range(s):
-        for i in range(n_m):
-            ws[0, i] = base[i, r]
-            ws[1, i] = low[i, r]
-            ws[2, i] = high[i, r]
-        out[0, r], out[1, r], out[2, r], branch[r] = seed_sample(m_j[r], fi, ei, unmet, ws)
-        for i in range(n_m):
-            new[i, r] = ws[_COL, i]
-    return new, out[0], out[1], out[2], branch
-
-
-@njit(cache=True, error_model="numpy")
-def seed_step(rows, m_j, base_moment, base_force, arm, floor_moment, high, fi, ei, unmet,
-              force, moment, shortfall, branch, change, dirty):
-    """One seed iteration of the stiffness rows ``rows``: the bounded rule (:func:`seed_sample`)
-    at every cycle sample n with the baseline ``base_moment`` (M, N), the a = 0 moments
-    ``floor_moment`` (M, N) and the a = 1 moments ``arm`` × ``high`` (K, M, N) [N·m], then the
-    MTU forces F = F_base + (M_new − M_base) / arm (so that J = 0 is exact). Writes ``force``,
-    ``moment`` (K, M, N), ``shortfall``, ``branch`` (K, N) and ``change`` (K,) = max |ΔF| [N]
-    of the row, in place. Only the samples ``dirty`` (K, N) are recomputed (and marked clean): the
-    rule at a sample depends on nothing else that changes between iterations (its a = 1 moments),
-    so every other sample's result, and its force change (0, or NaN for a NaN force), is what it
-    was."""
-    n_m, n = base_moment.shape
-    ws = np.empty((14, n_m))
+    count = 0
     for r in rows:
-        worst = 0.0
         for s in range(n):
             if not dirty[r, s]:
-                for i in range(n_m):
-                    if force[r, i, s] != force[r, i, s]:
-                        worst = np.nan
                 continue
             dirty[r, s] = False
+            visited[count] = r * n + s
+            count += 1
+            mj = m_j[r, s]
+            # the baseline clipped into its range; a baseline outside it by round-off only, or
+            # by less than the calibration's activation tolerance (BASELINE_SLACK of the
+            # a = 0 ... 1 range), is inside
             for i in range(n_m):
-                ws[0, i] = base_moment[i, s]
-                ws[1, i] = floor_moment[i, s]
-                ws[2, i] = arm[i, s] * high[r, i, s]
-            shortfall[r, s], _, _, branch[r, s] = seed_sample(m_j[r, s], fi, ei, unmet, ws)
+                b, q, h = base[i, s], low[i, s], arm[i, s] * high[r, i, s]
+                ws[0, i] = b
+                ws[1, i] = q
+                ws[2, i] = h
+                lo, hi = min(q, h), max(q, h)
+                ws[_LO, i] = lo
+                ws[_HI, i] = hi
+                c = min(max(b, lo), hi)
+                d = abs(c - b)
+                ws[_COL, i] = b if (d <= unmet * (1.0 + abs(b)) or d <= BASELINE_SLACK * (hi - lo)) else c
+            pos = max(mj, 0.0)
+            neg = max(-mj, 0.0)
+            t = 0.0
+            for k in range(nf):
+                i = fi[k]
+                ws[_AF, k] = max(ws[_COL, i] - ws[1, i], 0.0)
+                t += ws[_AF, k]
+            absorbed = min(pos, t)
+            fraction = absorbed / t if t > 0.0 else 0.0
+            for k in range(nf):
+                ws[_NEWF, k] = ws[_COL, fi[k]] - ws[_AF, k] * fraction
+            rest = pos - absorbed
+            active_sum = 0.0
+            for k in range(ne):
+                i = ei[k]
+                ws[_W1, k] = max(ws[1, i] - ws[_COL, i], 0.0)  # active extension
+                ws[_W2, k] = max(ws[1, i] - ws[2, i], 0.0)  # capacity
+                ws[_ROOM, k] = max(ws[_COL, i] - ws[_LO, i], 0.0)
+                active_sum += ws[_W1, k]
+            extra_s = 0.0
+            s1 = 0.0
+            clipped = 0.0
+            fills = 4 if neg > 0.0 else 2
+            for stage in range(fills):
+                if stage == 0:  # the rest to the active extensors (by capacity if none is active)
+                    amount, w_row, given_row, g = rest, (_W1 if active_sum > 0.0 else _W2), _GIVEN, ne
+                elif stage == 1:  # what they cannot take to any extensor with room, by capacity
+                    for k in range(ne):
+                        ws[_ROOM, k] = ws[_ROOM, k] - ws[_GIVEN, k]
+                    amount, w_row, given_row, g = max(rest - extra_s, 0.0), _W2, _MORE, ne
+                elif stage == 2:  # a negative spring moment: the flexors add flexion up to a = 1
+                    for i in range(n_m):
+                        clipped += ws[0, i] - ws[_COL, i]
+                    extra_s = 0.0
+                    for k in range(ne):
+                        taken = ws[_GIVEN, k] + ws[_MORE, k]
+                        extra_s += taken
+                        ws[_COL, ei[k]] = ws[_COL, ei[k]] - taken
+                    for k in range(nf):
+                        i = fi[k]
+                        ws[_W2, k] = max(ws[2, i] - ws[1, i], 0.0)  # capacity
+                        ws[_ROOM, k] = max(ws[_HI, i] - ws[_NEWF, k], 0.0)
+                    amount, w_row, given_row, g = neg, (_AF if t > 0.0 else _W2), _GIVEN, nf
+                else:
+                    for k in range(nf):
+                        ws[_ROOM, k] = ws[_ROOM, k] - ws[_GIVEN, k]
+                    amount, w_row, given_row, g = max(neg - s1, 0.0), _W2, _MORE, nf
+                # the water-filling of ``amount`` among the g muscles: weights ws[w_row], room
+                # ws[_ROOM], shares into ws[given_row]
+                for k in range(g):
+                    ws[given_row, k] = 0.0
+                total = 0.0
+                left = 0.0 if amount <= unmet else amount
+                if left > 0.0:
+                    for k in range(g):
+                        ws[_OPEN, k] = 1.0 if (ws[w_row, k] > 0.0 and ws[_ROOM, k] > 0.0) else 0.0
+                    for _ in range(n_m):
+                        w_sum = 0.0
+                        for k in range(g):
+                            w_sum += ws[w_row, k] if ws[_OPEN, k] > 0.0 else 0.0
+                        scale = left / w_sum if w_sum > 0.0 else 0.0
+                        step_sum = 0.0
+                        for k in range(g):
+                            wk = ws[w_row, k] if ws[_OPEN, k] > 0.0 else 0.0
+                            step = min(wk * scale, ws[_ROOM, k] - ws[given_row, k])
+                            ws[given_row, k] += step
+                            step_sum += step
+                        left = left - step_sum
+                        if left <= unmet * (1.0 + amount):
+                            left = 0.0
+                        any_open = False
+                        for k in range(g):
+                            if ws[_OPEN, k] > 0.0 and not ws[given_row, k] < ws[_ROOM, k]:
+                                ws[_OPEN, k] = 0.0
+                            any_open = any_open or ws[_OPEN, k] > 0.0
+                        if not (left > 0.0 and any_open):
+                            break
+                    for k in range(g):
+                        total += ws[given_row, k]
+                if stage == 0:
+                    extra_s = total
+                elif stage == 2:
+                    s1 = total
+            added_sum = 0.0
+            if fills == 2:
+                for i in range(n_m):
+                    clipped += ws[0, i] - ws[_COL, i]
+                extra_s = 0.0
+                for k in range(ne):
+                    taken = ws[_GIVEN, k] + ws[_MORE, k]
+                    extra_s += taken
+                    ws[_COL, ei[k]] = ws[_COL, ei[k]] - taken
+            else:
+                for k in range(nf):
+                    added = ws[_GIVEN, k] + ws[_MORE, k]
+                    added_sum += added
+                    ws[_NEWF, k] += added
+            for k in range(nf):
+                ws[_COL, fi[k]] = ws[_NEWF, k]
+            unmet_ext = rest - extra_s
+            if unmet_ext <= unmet * (1.0 + rest):
+                unmet_ext = 0.0
+            unmet_flex = neg - added_sum
+            if unmet_flex <= unmet * (1.0 + neg):
+                unmet_flex = 0.0
+            shortfall[r, s] = clipped - unmet_ext + unmet_flex
+            if t <= 0.0:
+                branch[r, s] = NO_FLEXOR_DEMAND
+            elif pos <= t:
+                branch[r, s] = FLEXORS_ABSORB
+            else:
+                branch[r, s] = EXTENSORS_RESIST
+            if keep:
+                demand[r, s] = t
+                extra[r, s] = extra_s
             for i in range(n_m):
                 moment[r, i, s] = ws[_COL, i]
-                f = base_force[i, s] + (ws[_COL, i] - base_moment[i, s]) / arm[i, s]
-                e = abs(f - force[r, i, s])
-                if e > worst or e != e:
-                    worst = e
-                force[r, i, s] = f
-        change[r] = worst
+    return count
+
+
+def seed_rows(base: np.ndarray, m_j: np.ndarray, low: np.ndarray, high: np.ndarray, fi: np.ndarray,
+              ei: np.ndarray, unmet: float) -> tuple[np.ndarray, ...]:
+    """:func:`seed_pass` at every sample of MUSCLES-FIRST 2-D arrays ``base``, ``low``, ``high``
+    (M, S) and ``m_j`` (S,): (new (M, S), shortfall, flexor demand, extra, branch).
+
+    Examples
+    --------
+    >>> new, shortfall, t, extra, branch = seed_rows(
+    ...     np.array([[30.0], [10.0], [-5.0], [-15.0]]), np.array([90.0]),
+    ...     np.array([[5.0], [2.0], [0.0], [0.0]]), np.array([[60.0], [40.0], [-20.0], [-30.0]]),
+    ...     np.array([0, 1]), np.array([2, 3]), 1e-12)
+    >>> new[:, 0].tolist(), shortfall.tolist(), t.tolist(), extra.tolist(), branch.tolist()
+    ([5.0, 2.0, -20.0, -30.0], [-27.0], [33.0], [30.0], [1])
+    """
+    n_m, s = base.shape
+    c = lambda x: np.ascontiguousarray(x, dtype=float)  # noqa: E731
+    new = np.empty((1, n_m, s))
+    out = np.empty((3, 1, s))
+    branch = np.empty((1, s), dtype=np.int8)
+    seed_pass(np.zeros(1, dtype=np.int64), np.ones((1, s), dtype=np.bool_), c(m_j).reshape(1, s), c(base), c(low),
+              np.ones((n_m, s)), c(high).reshape(1, n_m, s), np.asarray(fi, dtype=np.int64),
+              np.asarray(ei, dtype=np.int64), float(unmet), new, out[0], branch, out[1], out[2],
+              np.empty(s, dtype=np.int32))
+    return new[0], out[0, 0], out[1, 0], out[2, 0], branch[0]

@@ -17,6 +17,7 @@ import numpy as np
 import xarray as xr
 
 from . import _fiber_jit as _fiber
+from . import _seed_iteration as _seed
 from . import _sweep_jit as _jit
 from . import geometry as _geometry
 from . import muscle as _muscle
@@ -312,79 +313,72 @@ def passive_floor(fibers: _fiber.FiberPass, model: SweepModel) -> np.ndarray:
     return hi
 
 
+def seed_rule(model: SweepModel) -> _seed.SeedRule:
+    """The J-independent part of the seed iteration of ``model`` (:class:`exotendon._seed_iteration.SeedRule`:
+    the a = 0 floor, the calibration's fiber state cell by cell and the rule where the spring is
+    slack), built on first use and kept in ``model.cache``."""
+    if "seed" not in model.cache:
+        fibers = fiber_pass(model)
+        with np.errstate(all="ignore"):
+            floor = passive_floor(fibers, model)
+            model.cache["seed"] = _seed.seed_rule(fibers, model.base_force, model.base_moment, model.arm_hip, floor,
+                                                  model.roles.flexor_mask, UNMET, ACTIVATION_TOLERANCE)
+    return model.cache["seed"]
+
+
 def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float], None] = no_report) -> dict[str, Any]:
     """Bounded seed redistribution (eqs. 21–22 on the active parts) for spring moments ``m_j`` (K, N).
 
     The bounds (each muscle's force at a = 0 and a = 1) depend on the fiber state, which depends
     on the forces (compliant tendon): a fixed point. Start from the calibration's state; each
     iteration applies the bounded rule with the bounds of the current state, recomputes the
-    state at the new forces (only the stiffness rows still iterating, and in those only the
-    cells whose force moved: :class:`exotendon._fiber_jit.SeedRange`; the rule only at samples
-    whose bounds changed) and stops a row when its forces change by ≤
+    state at the new forces and stops a row when its forces change by ≤
     :data:`SEED_FORCE_TOLERANCE` and every activation is in [0, 1]. The a = 0 force is solved
     once (:func:`passive_floor`); the a = 1 force is only lowered after
-    :data:`SEED_PLAIN_ITERATIONS` plain steps. All of it compiled and exact (the same bits as the
-    NumPy passes it replaced).
+    :data:`SEED_PLAIN_ITERATIONS` plain steps (its plain iteration, through the periodic fiber
+    velocity, diverges; so the iteration settles at or below every later a = 1 force).
+
+    Only what moved is recomputed (:class:`exotendon._seed_iteration.SeedState`): the stiffness
+    rows still iterating, in those the rule only at samples whose bounds changed (at the first
+    iteration, where the spring is slack, the J-independent result), the fiber state only of the
+    cells whose force moved (every other cell keeps the calibration's, computed once per model)
+    and the fiber velocity within the fd4 stencil of those. All of it compiled and exact: every
+    other cell is the same function of the same inputs.
     """
     k, n = m_j.shape
-    arm = model.arm_hip
-    flexors = model.roles.flexor_mask
-    force = np.broadcast_to(model.base_force, (k,) + model.base_force.shape).copy()
-    fibers = fiber_pass(model)
-    if "seed" not in model.cache:  # J-independent: once per model
-        high0 = np.empty((1,) + model.base_force.shape)
-        with np.errstate(all="ignore"):
-            floor = passive_floor(fibers, model)
-            fibers.seed_range(high0.shape).update(np.ascontiguousarray(model.base_force[None]),
-                                                  np.zeros(1, dtype=np.int64), high0, True,
-                                                  np.ones((1, n), dtype=bool))
-        model.cache["seed"] = (floor, high0[0])
-    floor, high0 = model.cache["seed"]
-    high = np.broadcast_to(high0, force.shape).copy()
-    rows = np.flatnonzero(np.any(m_j != 0.0, axis=-1))
-    moment = np.broadcast_to(model.base_moment, force.shape).copy()
-    shortfall = np.zeros((k, n))
-    branch = np.zeros((k, n), dtype=np.int8)
-    change = np.zeros(k)
-    iterations = 0
-    low_moment = np.ascontiguousarray(arm * floor)  # J-independent (M, N)
-    fi, ei = np.flatnonzero(flexors), np.flatnonzero(~flexors)
+    seed = seed_rule(model)
     m_j = np.ascontiguousarray(m_j, dtype=float)
-    dirty = np.ones((k, n), dtype=bool)  # samples whose a = 1 moments changed since the rule ran
-    seed_range = fibers.seed_range(force.shape)
+    rows = np.flatnonzero(np.any(m_j != 0.0, axis=-1))
+    state = _seed.SeedState(fiber_pass(model), seed.template, (k,) + model.base_force.shape, ACTIVATION_TOLERANCE)
+    idle = np.setdiff1d(np.arange(k), rows)  # J = 0 rows: the calibration
+    state.force[idle], state.moment[idle] = model.base_force, model.base_moment
+    iterations = 0
     for iterations in range(1, SEED_MAX_ITERATIONS + 1):
         # the bounded rule and the new forces, compiled, one pass over the rows (issue 13)
-        _jit.seed_step(rows, m_j, model.base_moment, model.base_force, arm, low_moment, high, fi, ei, UNMET,
-                       force, moment, shortfall, branch, change, dirty)
+        state.rule(rows, m_j, seed, iterations == 1)
         if rows.size == 0:
             break
-        # the a = 1 force at the new fiber state, and the activations' violation of [0, 1]
-        # (compiled, in blocks of rows). It depends on the periodic fiber velocity, whose plain
-        # iteration diverges: after SEED_PLAIN_ITERATIONS plain steps it is only lowered
-        # (monotone), so the iteration settles at or below every later a = 1 force (the a = 0
-        # force is pointwise: passive_floor)
         with np.errstate(all="ignore"):
-            violation = seed_range.update(force, rows, high, iterations <= SEED_PLAIN_ITERATIONS, dirty)
-        done = (change[rows] <= SEED_FORCE_TOLERANCE) & (violation <= ACTIVATION_TOLERANCE)
+            in_bounds = state.evaluate(rows, iterations <= SEED_PLAIN_ITERATIONS)
+        done = (state.change[rows] <= SEED_FORCE_TOLERANCE) & in_bounds
         rows = rows[~done]
         if rows.size == 0:
             break
     report("redistribution", 1.0)
-    state = inverse(model, force, seed_range)
+    with np.errstate(all="ignore"):
+        fiber_state = state.finish(state.shortfall, BALANCE_TOLERANCE)
     report("fiber state", 1.0)
-    a = state.activation
-    in_bounds = (a >= -ACTIVATION_TOLERANCE) & (a <= 1.0 + ACTIVATION_TOLERANCE)
     return {
-        "moment": moment,
-        "force": force,
-        "state": state,
-        "feasible": np.all(in_bounds, axis=-2) & (np.abs(shortfall) <= BALANCE_TOLERANCE),
-        "converged": np.broadcast_to((change <= SEED_FORCE_TOLERANCE)[:, None], (k, n)),
-        "shortfall": shortfall,
-        "residual": change,
+        "moment": state.moment,
+        "force": state.force,
+        "state": fiber_state,
+        "feasible": state.feasible,
+        "converged": np.broadcast_to((state.change <= SEED_FORCE_TOLERANCE)[:, None], (k, n)),
+        "shortfall": state.shortfall,
+        "residual": state.change,
         "sample_residual": np.zeros((k, n)),
         "iterations": iterations,
-        "branch": branch,
+        "branch": state.branch,
         "qp_activation": None,
     }
 

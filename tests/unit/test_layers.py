@@ -49,6 +49,7 @@ LAYERS: dict[str, int] = {
     "calibration": 3, "redistribution": 3, "_qp": 3, "_qp_jit": 3, "_sweep_jit": 3, "stiffness_sweep": 3, "_sweep_kernel": 3,
     "_sweep_dataset": 3, "design": 3, "_design_grid": 3,
     "_fiber_jit": 3, "_curve_blocks": 3,  # issue 13: the compiled fiber-state passes of the sweep
+    "_seed_jit": 3, "_seed_iteration": 3,  # issue 13: the seed iteration, evaluated only where it moved
     "energy_comparison": 3,  # issue 14: the sweep's energy under every metabolic model
     "moment_decomposition": 3,  # issue 10: passive / active decomposition of a sweep
     # 4 I/O of studies and settings: OpenSim files and models,

@@ -1,0 +1,253 @@
+"""The seed iteration's state of the stiffness sweep (issue 13): the bounded rule, the forces, and
+the fiber state evaluated only where the forces moved, for ``_sweep_kernel.seed_kernel``.
+
+:class:`SeedTemplate` is what does not depend on the stiffness (once per model): the calibration's
+fiber state at its own forces, cell by cell (the template every other cell's state starts
+from), its a = 1 force, and the rule's result at a sample where the spring is slack.
+:class:`SeedState` is one call's iteration over (K, M, N): :meth:`SeedState.rule` (the bounded
+rule at the samples whose bounds changed, the forces, each row's force change),
+:meth:`SeedState.update` (the fiber state of the moved cells, the fiber velocity within their
+fd4 stencil, the a = 1 force and the activation bounds) and :meth:`SeedState.finish` (the
+reported fiber state). The compiled stages are :mod:`exotendon._seed_jit`'s; the curves are
+evaluated between them in blocks of :data:`BLOCK_CELLS` on compact buffers, as in
+:mod:`exotendon._fiber_jit`, whose passes give the same bits (tests/unit/test_seed_kernel.py).
+
+Examples
+--------
+>>> import numpy as np
+>>> from exotendon._fiber_jit import FiberPass
+>>> from exotendon.curves import get_curve_set
+>>> from exotendon.parameters import luo2022_subject
+>>> m = luo2022_subject().arrays()
+>>> t = np.arange(50) / 50
+>>> lmt = (m.tendon_slack_length * 1.02 + m.optimal_fiber_length)[:, None] + 0.01 * np.sin(2 * np.pi * t)
+>>> vmt = 0.01 * 2 * np.pi * np.cos(2 * np.pi * t) / 1.1 + np.zeros((4, 1))
+>>> fibers = FiberPass(lmt, vmt, m, get_curve_set("luo2022"), tendon="compliant", pennation="none", stride_time=1.1)
+>>> force = np.full((4, 50), 400.0)
+>>> template = SeedTemplate.at(fibers, force)
+>>> ref = fibers.state(force[None])
+>>> bool(np.array_equal(template.state[0], ref.activation[0])), template.high.shape
+(True, (4, 50))
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import numpy as np
+
+from . import _seed_jit as _jit
+from ._fiber_jit import FiberPass, FiberState
+from ._sweep_jit import seed_pass
+
+__all__ = ["BLOCK_CELLS", "SeedTemplate", "SeedRule", "seed_rule", "SeedState"]
+
+#: Cells per block of the curve evaluations (2¹⁴: the block buffers stay in the 2nd-level cache).
+BLOCK_CELLS = 2 ** 14
+
+
+@dataclass(frozen=True)
+class SeedTemplate:
+    """The J-independent part of the seed iteration at the calibration's forces ``force`` (M, N):
+    ``state`` (12, M, N), rows as :data:`exotendon._seed_jit.T_ACTIVATION` … ``T_FME`` (the
+    reported fields, cos α, f_L, f_PE, f_V, f_ME), ``high`` (M, N) its a = 1 force [N], ``bad``
+    (M, N) its activation outside [0, 1] by more than the tolerance."""
+
+    force: np.ndarray
+    state: np.ndarray
+    high: np.ndarray
+    bad: np.ndarray
+
+    @classmethod
+    def at(cls, fibers: FiberPass, force: np.ndarray, tolerance: float = 1e-6) -> SeedTemplate:
+        """Evaluate every cell of the one-row problem at ``force`` (M, N) [N] with the stages of
+        :class:`SeedState` (no template: every cell is its own)."""
+        m, n = force.shape
+        empty = cls(force=np.ascontiguousarray(force, dtype=float), state=np.zeros((12, m, n)),
+                    high=np.full((m, n), np.nan), bad=np.zeros((m, n), dtype=np.bool_))
+        one = SeedState(fibers, empty, (1, m, n), tolerance)
+        rows = np.zeros(1, dtype=np.int64)
+        with np.errstate(all="ignore"):
+            one.force[0] = empty.force
+            cells = np.arange(m * n, dtype=np.int32)
+            one.moved = _moved_list(cells, m, n, empty.force, fibers.fmax, one.lists)
+            one.evaluate(rows, plain=True)
+            fme = np.empty(m * n)
+            state = one.finish(np.zeros((1, n)), 0.0, fme_out=fme)
+        out = np.empty((12, m, n))
+        for row, x in zip(range(_jit.T_COS), (state.activation, state.tendon_length, state.fiber_length,
+                                             state.fiber_velocity, state.fiber_power, state.mtu_power,
+                                             state.metabolic_power)):
+            out[row] = x[0]
+        for row, x in ((_jit.T_COS, one.cos), (_jit.T_FL, one.fl), (_jit.T_FPE, one.fpe), (_jit.T_FV, one.fv),
+                       (_jit.T_FME, fme)):
+            out[row] = x.reshape(m, n)
+        bad = (one.flags.reshape(m, n) & _jit.BAD) != 0
+        return cls(force=empty.force, state=out, high=one.high[0].copy(), bad=bad)
+
+
+def _moved_list(cells: np.ndarray, m: int, n: int, force: np.ndarray, fmax: np.ndarray,
+                lists: dict[str, np.ndarray]) -> int:
+    """Every cell of a one-row problem as moved (the template's evaluation)."""
+    moved = lists["moved"]
+    moved[0, :cells.size] = cells
+    moved[1, :cells.size] = cells // n
+    moved[2, :cells.size] = cells % n
+    moved[3, :cells.size] = 0
+    x = force.reshape(-1) / np.repeat(fmax, n)
+    lists["values"][:cells.size] = np.where((x > 0.0) | (x != x), x, 0.0)  # _seed_jit's slack: −0 → +0
+    return cells.size
+
+
+@dataclass(frozen=True)
+class SeedRule:
+    """The J-independent inputs of the seed rule (one model): the calibration's forces
+    ``base_force`` [N] and hip moments ``base_moment`` [N·m], the hip moment arms ``arm`` [m], the
+    a = 0 moments ``low_moment`` [N·m] (all (M, N)), the flexor and extensor indices ``fi``,
+    ``ei``, the rule's round-off threshold ``unmet``, the fiber state ``template`` and the rule's
+    result where the spring is slack at that state, ``slack`` = (moments (M, N), shortfall,
+    branch (N,))."""
+
+    base_force: np.ndarray
+    base_moment: np.ndarray
+    arm: np.ndarray
+    low_moment: np.ndarray
+    fi: np.ndarray
+    ei: np.ndarray
+    unmet: float
+    template: SeedTemplate
+    slack: tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def seed_rule(fibers: FiberPass, base_force: np.ndarray, base_moment: np.ndarray, arm: np.ndarray,
+              floor: np.ndarray, flexor_mask: np.ndarray, unmet: float, tolerance: float) -> SeedRule:
+    """The :class:`SeedRule` of a model: forces ``base_force``, moments ``base_moment``, arms
+    ``arm``, a = 0 forces ``floor`` (M, N), ``flexor_mask`` (M,), ``unmet`` and the activation
+    ``tolerance``."""
+    c = lambda x: np.ascontiguousarray(x, dtype=float)  # noqa: E731
+    base_force, base_moment, arm = c(base_force), c(base_moment), c(arm)
+    m, n = base_force.shape
+    template = SeedTemplate.at(fibers, base_force, tolerance)
+    low = c(arm * floor)
+    mask = np.asarray(flexor_mask, dtype=bool)
+    fi, ei = np.flatnonzero(mask).astype(np.int64), np.flatnonzero(~mask).astype(np.int64)
+    moment, shortfall, branch = np.empty((1, m, n)), np.zeros((1, n)), np.zeros((1, n), dtype=np.int8)
+    empty = np.empty((0, 0))
+    seed_pass(np.zeros(1, dtype=np.int64), np.ones((1, n), dtype=np.bool_), np.zeros((1, n)), base_moment, low, arm,
+              template.high[None], fi, ei, float(unmet), moment, shortfall, branch, empty, empty,
+              np.empty(n, dtype=np.int32))
+    return SeedRule(base_force=base_force, base_moment=base_moment, arm=arm, low_moment=low, fi=fi, ei=ei,
+                    unmet=float(unmet), template=template, slack=(moment[0], shortfall[0], branch[0]))
+
+
+class SeedState:
+    """One seed iteration over forces of ``shape`` (K, M, N) of the model of ``fibers`` (a
+    :class:`~exotendon._fiber_jit.FiberPass`), starting from ``template``; ``tolerance`` is the
+    activation tolerance of the bounds check."""
+
+    def __init__(self, fibers: FiberPass, template: SeedTemplate, shape: tuple[int, int, int],
+                 tolerance: float) -> None:
+        self.fibers, self.template, self.tolerance = fibers, template, float(tolerance)
+        k, m, n = shape
+        size = k * m * n
+        # a few large allocations (above 4 MiB NumPy asks for huge pages: no 4 kB page faults);
+        # the per-cell arrays are written only where a cell has its own state
+        self.out = FiberState(*np.empty((7,) + shape))
+        real = np.empty((7, size))
+        self.force, self.moment = real[0].reshape(shape), real[1].reshape(shape)
+        self.high = real[2].reshape(shape)
+        self.high[...] = template.high
+        self.cos, self.fl, self.fpe, self.fv = real[3:7]
+        index = np.empty((13, size), dtype=np.int32)  # K·M·N < 2³¹
+        # cell lists, (4, ·): flat index, muscle, sample, row
+        self.lists = {"moved": index[0:4], "velocity": index[4:8], "ever": index[8:12], "visited": index[12]}
+        self.lists["values"] = np.empty(size)
+        self.lists["vnorm"] = np.empty(size)
+        self.flags = np.zeros(size, dtype=np.uint8)
+        self.stamp = np.zeros(size, dtype=np.int32)
+        self.dirty = np.zeros((k, n), dtype=np.bool_)
+        self.shortfall = np.zeros((k, n))
+        self.branch = np.zeros((k, n), dtype=np.int8)
+        self.change = np.zeros(k)
+        self.nans = np.zeros(k, dtype=np.int64)
+        self.bad_count = np.full(k, int(np.count_nonzero(template.bad)), dtype=np.int64)
+        self.iteration = 0
+        self.moved = 0
+        self.n_ever = 0
+        block = min(BLOCK_CELLS, size)
+        self._buffers = {key: np.empty(block) for key in ("b", "lnorm", "fl", "fpe", "fv")}
+
+    def rule(self, rows: np.ndarray, m_j: np.ndarray, model: SeedRule, first: bool) -> None:
+        """The bounded rule of ``model`` at the samples of ``rows`` whose a = 1 bounds changed
+        for spring moments ``m_j`` (K, N) (``first``: every sample; where M_J = 0 the rule's
+        result at the calibration's state, ``model.slack``) and the new forces; each row's
+        ``change`` [N]."""
+        visited = self.lists["visited"]
+        count = 0
+        if first:
+            count = _jit.slack_fill(rows, m_j, self.dirty, *model.slack, self.moment, self.shortfall, self.branch,
+                                    visited)
+        empty = np.empty((0, 0))
+        count += seed_pass(rows, self.dirty, m_j, model.base_moment, model.low_moment, model.arm, self.high,
+                           model.fi, model.ei, model.unmet, self.moment, self.shortfall, self.branch, empty, empty,
+                           visited[count:])
+        idx = self.lists
+        self.moved = _jit.force_pass(visited, count, first, model.base_force, model.base_moment, model.arm,
+                                     self.moment, self.force, self.fibers.fmax, rows, self.change, self.nans,
+                                     *idx["moved"], idx["values"])
+
+    def evaluate(self, rows: np.ndarray, plain: bool) -> np.ndarray:
+        """The fiber state of the moved cells, the fiber velocity within their fd4 stencil, the
+        a = 1 force there (``plain``: as computed, else only lowered; ``dirty`` marks the samples
+        whose bound changed) and the bounds check; returns whether each of ``rows`` has every
+        activation in [0, 1] to the tolerance."""
+        f, b, idx, t = self.fibers, self._buffers, self.lists, self.template.state
+        self.iteration += 1
+        moved = self.moved
+        lt_all, lm_all = self.out.tendon_length.reshape(-1), self.out.fiber_length.reshape(-1)
+        for c0 in range(0, moved, BLOCK_CELLS):
+            c1 = min(c0 + BLOCK_CELLS, moved)
+            k = {key: v[:c1 - c0] for key, v in b.items()}
+            if f.compliant:
+                f.curves.tendon_force_length_inverse(idx["values"][c0:c1], k["b"])
+            _jit.moved_geometry(*idx["moved"][:3], c0, c1, k["b"], f.compliant, f.lmt, f.ls, f.l0,
+                                f.height, f.strain_scale, self.flags, lt_all, lm_all, self.cos, k["lnorm"])
+            f.curves.active_force_length(k["lnorm"], k["fl"])
+            f.curves.passive_force_length(k["lnorm"], k["fpe"])
+            _jit.store_length_curves(idx["moved"][0], c0, c1, k["fl"], k["fpe"], self.fl, self.fpe)
+        count, self.n_ever = _jit.velocity_cells(
+            idx["moved"], moved, self.iteration, self.stamp, self.flags, f.compliant, lm_all, t[_jit.T_FIBER],
+            self.cos, t[_jit.T_COS], f.vmt, f.vmax, f.fd4, f.step, self.out.fiber_velocity.reshape(-1), idx["ever"],
+            self.n_ever, idx["velocity"], idx["vnorm"])
+        flat_force, flat_high = self.force.reshape(-1), self.high.reshape(-1)
+        for c0 in range(0, count, BLOCK_CELLS):
+            c1 = min(c0 + BLOCK_CELLS, count)
+            fv = f.curves.force_velocity(idx["vnorm"][c0:c1], b["fv"][:c1 - c0])
+            _jit.range_cells(idx["velocity"], c0, c1, fv, flat_force, self.flags, self.fl, self.fpe, self.cos, self.fv,
+                             t[_jit.T_FL], t[_jit.T_FPE], t[_jit.T_COS], self.template.bad, f.fmax, plain,
+                             self.tolerance, flat_high, self.dirty, self.bad_count)
+        return self.bad_count[rows] == 0
+
+    def finish(self, shortfall: np.ndarray, balance_tolerance: float,
+               fme_out: np.ndarray | None = None) -> FiberState:
+        """The reported fiber state at the final forces (:class:`~exotendon._fiber_jit.FiberState`,
+        (K, M, N)); ``feasible`` (K, N) = |``shortfall``| ≤ ``balance_tolerance`` and every
+        activation of the sample in [0, 1] to the tolerance (``fme_out``: f_ME of the cells with
+        their own velocity, in cell order, for the template)."""
+        f, o, t, idx = self.fibers, self.out, self.template.state, self.lists
+        self.feasible = np.empty(shortfall.shape, dtype=np.bool_)
+        _jit.finish_cells(self.force, shortfall, self.flags, self.cos, self.fl, self.fpe, t, f.fmax, f.vmax, f.vmt,
+                          balance_tolerance, self.tolerance, o.activation, o.tendon_length, o.fiber_length,
+                          o.fiber_velocity, o.fiber_power, o.mtu_power, o.metabolic_power, self.feasible)
+        ever, count = idx["ever"], self.n_ever
+        vnorm = idx["vnorm"]
+        _jit.metabolic_list(ever, count, o.fiber_velocity.reshape(-1), f.vmax, vnorm)
+        fme = idx["values"]
+        for c0 in range(0, count, BLOCK_CELLS):
+            c1 = min(c0 + BLOCK_CELLS, count)
+            f.curves.metabolic_rate(vnorm[c0:c1], fme[c0:c1])
+        _jit.finish_velocity_cells(ever, count, fme, self.force, self.flags, self.cos, self.fl, self.fpe, self.fv, t,
+                                   f.fmax, f.vmax, f.vmt, self.tolerance, o.activation, o.fiber_velocity,
+                                   o.fiber_power, o.mtu_power, o.metabolic_power, self.feasible)
+        if fme_out is not None:
+            fme_out[ever[0, :count]] = fme[:count]
+        return o

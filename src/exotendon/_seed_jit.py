@@ -1,0 +1,339 @@
+"""Compiled (numba) stages of the seed iteration of the stiffness sweep (issue 13), used by
+:mod:`exotendon._seed_iteration`.
+
+The seed fixed point (``_sweep_kernel.seed_kernel``) moves only some of the (K, M, N) cells
+(stiffness × muscle × cycle sample) from the calibration's state: at the samples where the spring
+is slack the rule keeps the baseline, so about two thirds of the forces stay the calibration's
+at every stiffness. Every cell's fiber state is therefore held as "the J = 0 state" (a
+J-independent (M, N) template, computed once per model) until its force moves, and only the
+moved cells, and the cells within the fd4 stencil of their fiber velocity, are evaluated, kept in
+flat per-cell arrays that are written only there (``flags`` says which are valid).
+
+Each stage is one pass over a compact list of cells; the curves are evaluated between the stages
+by :mod:`exotendon._curve_blocks` (NumPy's transcendental functions, the reference's bits). The
+arithmetic of every cell is that of :mod:`exotendon._fiber_jit`'s passes (``FiberPass.state``, the
+former ``SeedRange``), in the same order, so the state of a cell is the same function of the same
+forces: the same bits (tests/unit/test_seed_kernel.py).
+
+Cells are flat indices (r·M + i)·N + n of C-contiguous (K, M, N) arrays.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .muscle import ACTIVE_MULTIPLIER_FLOOR, MIN_FIBER_PROJECTION
+
+__all__ = ["MOVED", "VELOCITY", "BAD_KNOWN", "BAD", "slack_fill", "force_pass", "moved_geometry",
+           "store_length_curves", "velocity_cells", "range_cells", "finish_cells", "finish_velocity_cells",
+           "metabolic_list"]
+
+#: ``flags`` bits of a cell: its own force-dependent state (L_T, L_M, cos α, f_L, f_PE) is stored ...
+MOVED = 1
+#: ... its own fiber velocity and f_V ...
+VELOCITY = 2
+#: ... its activation's violation of [0, 1] is known (else the template's) ...
+BAD_KNOWN = 4
+#: ... and it is outside [0, 1] by more than the tolerance (or NaN).
+BAD = 8
+
+_J = dict(cache=True, error_model="numpy")
+
+
+@njit(inline="always", **_J)
+def _slack(x):
+    """np.maximum(x, 0.0) (NaN stays NaN, −0 → +0): a tendon cannot push."""
+    return x if x > 0.0 or x != x else 0.0
+
+
+@njit(inline="always", **_J)
+def _hypot(x, h):
+    """np.hypot(x, h) (the same bits): |x| exactly where h = 0 (no pennation)."""
+    return abs(x) if h == 0.0 else math.hypot(x, h)
+
+
+@njit(inline="always", **_J)
+def _floored(fl, fv):
+    d = fl * fv
+    return ACTIVE_MULTIPLIER_FLOOR if abs(d) < ACTIVE_MULTIPLIER_FLOOR else d
+
+
+@njit(inline="always", **_J)
+def _wrap(t, n):
+    """t modulo n (periodic sample index) for t in [−2, n + 1]."""
+    return t if 0 <= t < n else t % n
+
+
+@njit(**_J)
+def slack_fill(rows, m_j, dirty, moment0, shortfall0, branch0, moment, shortfall, branch, visited):
+    """First iteration: mark the samples of ``rows`` with a spring moment ``dirty`` (for the rule)
+    and give the others (M_J = 0) the rule's result at the calibration's state, ``moment0``
+    (M, N), ``shortfall0``, ``branch0`` (N,) (the same inputs at every stiffness, so the same
+    result); those samples as r·N + n into ``visited``. Returns their number."""
+    _, m, n = moment.shape
+    count = 0
+    for r in rows:
+        for s in range(n):
+            if m_j[r, s] != 0.0:
+                dirty[r, s] = True
+                continue
+            for i in range(m):
+                moment[r, i, s] = moment0[i, s]
+            shortfall[r, s] = shortfall0[s]
+            branch[r, s] = branch0[s]
+            visited[count] = r * n + s
+            count += 1
+    return count
+
+
+@njit(**_J)
+def force_pass(visited, count, first, base_force, base_moment, arm, moment, force, fmax, rows, change, nans,
+               cells, mus, aux, rws, normalized):
+    """MTU forces F = F_base + (M_new − M_base) / arm at the ``count`` samples ``visited`` (so that
+    J = 0 is exact), written into ``force`` (K, M, N); ``first``: the previous forces are the
+    calibration's. Each of ``rows`` gets ``change`` = max |ΔF| [N] over its visited samples, NaN
+    where any of its forces is NaN (``nans`` (K,) counts them). The cells whose force moved (NaN
+    never equals) into ``cells``, ``mus``, ``aux`` (sample), ``rws`` (row), F / F_max into
+    ``normalized``. Returns their number."""
+    _, m, n = force.shape
+    for r in rows:
+        change[r] = 0.0
+    moved = 0
+    for j in range(count):
+        v = visited[j]
+        r = v // n
+        s = v - r * n
+        worst = change[r]
+        for i in range(m):
+            old = base_force[i, s] if first else force[r, i, s]
+            f = base_force[i, s] + (moment[r, i, s] - base_moment[i, s]) / arm[i, s]
+            e = abs(f - old)
+            if e > worst or e != e:
+                worst = e
+            if f != f:
+                nans[r] += 1
+            if old != old and not first:
+                nans[r] -= 1
+            force[r, i, s] = f
+            if not f == old:
+                cell = (r * m + i) * n + s
+                cells[moved] = cell
+                mus[moved] = i
+                aux[moved] = s
+                rws[moved] = r
+                normalized[moved] = _slack(f / fmax[i])
+                moved += 1
+        change[r] = worst
+    for r in rows:
+        if nans[r] > 0:
+            change[r] = np.nan
+    return moved
+
+
+@njit(**_J)
+def moved_geometry(cells, mus, aux, c0, c1, strain_c, compliant, lmt, ls, l0, height, strain_scale, flags, lt_all,
+                   lm_all, cos_all, lnorm_b):
+    """L_T, L_M, cos α of the moved cells c0:c1 (into the flat per-cell arrays) and l̃ (block buffer)
+    from the curve strains ``strain_c`` (compliant tendon; rigid: L_T = L_s)."""
+    for c in range(c0, c1):
+        cell, i, s = cells[c], mus[c], aux[c]
+        lt = ls[i] * (1.0 + strain_c[c - c0] / strain_scale[i]) if compliant else ls[i]
+        x = lmt[i, s] - lt
+        x_min = MIN_FIBER_PROJECTION * l0[i]
+        if x < x_min:
+            x = x_min
+        lm = _hypot(x, height[i])
+        lt_all[cell] = lt
+        lm_all[cell] = lm
+        cos_all[cell] = x / lm
+        lnorm_b[c - c0] = lm / l0[i]
+        flags[cell] |= MOVED
+
+
+@njit(**_J)
+def store_length_curves(cells, c0, c1, fl_b, fpe_b, fl_all, fpe_all):
+    for c in range(c0, c1):
+        fl_all[cells[c]] = fl_b[c - c0]
+        fpe_all[cells[c]] = fpe_b[c - c0]
+
+
+@njit(**_J)
+def velocity_cells(moved_list, moved, iteration, stamp, flags, compliant, lm_all, lm0, cos_all, cos0, vmt, vmax, fd4,
+                   step, vm_all, ever_list, n_ever, velocity_list, vnorm):
+    """The cells whose fiber velocity can have changed: within the fd4 stencil s − 2 … s + 2 of a
+    moved cell (rigid tendon: the cell itself), once each (``stamp`` = ``iteration``). Their
+    fiber velocity (periodic fd4 derivative of L_M; rigid: cos α V_MT) into ``vm_all``, flat index,
+    muscle, sample and row into the rows of ``velocity_list`` (4, ·), ṽ = −V_M / V_max into
+    ``vnorm``; a cell evaluated for the first time is appended to ``ever_list`` (4, ·) from
+    ``n_ever``. The moved cells are ``moved_list`` (4, ·) (flat index, muscle, sample, row; no
+    integer division per cell: it cost more than the arithmetic). Returns (their number, the new
+    length of ``ever_list``)."""
+    m, n = lm0.shape
+    a0, a1, a2, a3 = fd4[0], fd4[1], fd4[2], fd4[3]
+    reach = 2 if compliant else 0
+    count = 0
+    for c in range(moved):
+        cell, i, s, r = moved_list[0, c], moved_list[1, c], moved_list[2, c], moved_list[3, c]
+        base = cell - s  # the row-muscle's sample 0
+        for d in range(-reach, reach + 1):
+            t = _wrap(s + d, n)
+            vc = base + t
+            if stamp[vc] == iteration:
+                continue
+            stamp[vc] = iteration
+            if compliant:
+                # L_M of the stencil, each the cell's own or the template's (no helper taking the
+                # arrays: its reference counting would cost more than the arithmetic)
+                t0, t1, t2, t3 = _wrap(t - 2, n), _wrap(t - 1, n), _wrap(t + 1, n), _wrap(t + 2, n)
+                y0 = lm_all[base + t0] if flags[base + t0] & MOVED else lm0[i, t0]
+                y1 = lm_all[base + t1] if flags[base + t1] & MOVED else lm0[i, t1]
+                y2 = lm_all[base + t2] if flags[base + t2] & MOVED else lm0[i, t2]
+                y3 = lm_all[base + t3] if flags[base + t3] & MOVED else lm0[i, t3]
+                vm = (a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3) / step
+            else:
+                cos_a = cos_all[vc] if flags[vc] & MOVED else cos0[i, t]
+                vm = cos_a * vmt[i, t]
+            vm_all[vc] = vm
+            if not flags[vc] & VELOCITY:
+                flags[vc] |= VELOCITY
+                ever_list[0, n_ever] = vc
+                ever_list[1, n_ever] = i
+                ever_list[2, n_ever] = t
+                ever_list[3, n_ever] = r
+                n_ever += 1
+            velocity_list[0, count] = vc
+            velocity_list[1, count] = i
+            velocity_list[2, count] = t
+            velocity_list[3, count] = r
+            vnorm[count] = -vm / vmax[i]
+            count += 1
+    return count, n_ever
+
+
+@njit(**_J)
+def range_cells(velocity_list, c0, c1, fv_b, force, flags, fl_all, fpe_all, cos_all, fv_all, fl0, fpe0, cos0, bad0,
+                fmax, plain, tolerance, high, dirty, bad_count):
+    """At the velocity cells c0:c1 of ``velocity_list`` (f_V in ``fv_b``): F(a = 1) = cos α F_max
+    (f_PE + f_L f_V) into ``high`` (``plain``, or only lowered; ``dirty`` (K, N) marks a sample
+    whose bound changed), f_V into ``fv_all``, and whether the activation of its force is outside
+    [0, 1] by more than ``tolerance`` (NaN: outside) into ``flags``, with each row's number of
+    such cells in ``bad_count`` (K,)."""
+    for c in range(c0, c1):
+        cell, i, s, r = velocity_list[0, c], velocity_list[1, c], velocity_list[2, c], velocity_list[3, c]
+        fv = fv_b[c - c0]
+        fv_all[cell] = fv
+        own = flags[cell] & MOVED
+        cos_a = cos_all[cell] if own else cos0[i, s]
+        fl = fl_all[cell] if own else fl0[i, s]
+        fpe = fpe_all[cell] if own else fpe0[i, s]
+        scale = cos_a * fmax[i]
+        passive = scale * fpe
+        active = scale * _floored(fl, fv)
+        hi = passive + active
+        a = (force[cell] - passive) / active
+        old = high[cell]
+        if plain or hi < old or hi != hi:
+            if not hi == old:
+                dirty[r, s] = True
+            high[cell] = hi
+        v = max(-a, a - 1.0) if a == a else a
+        bad = not v <= tolerance
+        f = flags[cell]
+        was = (f & BAD) != 0 if f & BAD_KNOWN else bad0[i, s]
+        if bad != was:
+            bad_count[r] += 1 if bad else -1
+        flags[cell] = (f | BAD_KNOWN | BAD) if bad else ((f | BAD_KNOWN) & ~BAD)
+
+
+@njit(**_J)
+def metabolic_list(ever_list, count, vm_all, vmax, vnorm):
+    """ṽ = −V_M / V_max of the first ``count`` cells of ``ever_list`` (those with their own fiber
+    velocity)."""
+    for c in range(count):
+        vnorm[c] = -vm_all[ever_list[0, c]] / vmax[ever_list[1, c]]
+
+
+@njit(inline="always", **_J)
+def _finish(ft, cos_a, fpe, fl, fv, vm, fme, fmax, vmax, vmt):
+    """The inverse dynamics' activation, fiber power, MTU power and metabolic power at one cell
+    (``_fiber_jit``'s final stage: b = (F/cos α − F_max f_PE)/(F_max f_L f_V), P_ME = max(b, 0)
+    F_max V_max f_ME)."""
+    a = (ft / cos_a - fmax * fpe) / (fmax * _floored(fl, fv))
+    return a, -(ft / cos_a) * vm, -ft * vmt, (0.0 if a < 0.0 else a) * fmax * vmax * fme
+
+
+#: rows of the template (12, M, N): the calibration's state (the reported fields, then the
+#: per-cell quantities the stages read)
+T_ACTIVATION, T_TENDON, T_FIBER, T_VELOCITY, T_FIBER_POWER, T_MTU_POWER, T_METABOLIC, T_COS, T_FL, T_FPE, T_FV, \
+    T_FME = range(12)
+
+
+@njit(**_J)
+def finish_cells(force, shortfall, flags, cos_all, fl_all, fpe_all, template, fmax, vmax, vmt, balance_tolerance,
+                 activation_tolerance, activation, tendon_length, fiber_length, fiber_velocity, fiber_power,
+                 mtu_power, metabolic, feasible):
+    """The reported fiber state of every cell (K, M, N) but the activation and powers of those
+    with their own fiber velocity (:func:`finish_velocity_cells`): the ``template``'s (12, M, N)
+    where nothing moved, else computed at the cell's force and own length state (its own L_T,
+    L_M and V_M are in ``tendon_length``, ``fiber_length``, ``fiber_velocity`` already); and
+    ``feasible`` (K, N) = |shortfall| ≤ ``balance_tolerance`` and those activations in [0, 1] to
+    ``activation_tolerance``."""
+    k, m, n = force.shape
+    lo, hi = -activation_tolerance, 1.0 + activation_tolerance
+    flat_lt, flat_lm, flat_vm = tendon_length.reshape(-1), fiber_length.reshape(-1), fiber_velocity.reshape(-1)
+    for r in range(k):
+        for s in range(n):
+            feasible[r, s] = abs(shortfall[r, s]) <= balance_tolerance
+        for i in range(m):
+            c0 = (r * m + i) * n
+            for s in range(n):
+                cell = c0 + s
+                f = flags[cell]
+                if not f & MOVED:
+                    flat_lt[cell] = template[T_TENDON, i, s]
+                    flat_lm[cell] = template[T_FIBER, i, s]
+                if f & VELOCITY:
+                    continue
+                flat_vm[cell] = template[T_VELOCITY, i, s]
+                if f & MOVED:
+                    a, p_f, p_mtu, p_me = _finish(force[r, i, s], cos_all[cell], fpe_all[cell], fl_all[cell],
+                                                  template[T_FV, i, s], template[T_VELOCITY, i, s],
+                                                  template[T_FME, i, s], fmax[i], vmax[i], vmt[i, s])
+                else:
+                    a, p_f = template[T_ACTIVATION, i, s], template[T_FIBER_POWER, i, s]
+                    p_mtu, p_me = template[T_MTU_POWER, i, s], template[T_METABOLIC, i, s]
+                activation[r, i, s] = a
+                fiber_power[r, i, s] = p_f
+                mtu_power[r, i, s] = p_mtu
+                metabolic[r, i, s] = p_me
+                if not (a >= lo and a <= hi):
+                    feasible[r, s] = False
+
+
+@njit(**_J)
+def finish_velocity_cells(ever_list, count, fme_b, force, flags, cos_all, fl_all, fpe_all, fv_all, template, fmax,
+                          vmax, vmt, activation_tolerance, activation, fiber_velocity, fiber_power, mtu_power, metabolic,
+                          feasible):
+    """:func:`finish_cells` for the first ``count`` cells of ``ever_list`` (those with their own
+    fiber velocity, in ``fiber_velocity``, f_V in ``fv_all``), f_ME in ``fme_b``."""
+    lo, hi = -activation_tolerance, 1.0 + activation_tolerance
+    flat_force, flat_vm = force.reshape(-1), fiber_velocity.reshape(-1)
+    flat_a, flat_pf = activation.reshape(-1), fiber_power.reshape(-1)
+    flat_mtu, flat_me = mtu_power.reshape(-1), metabolic.reshape(-1)
+    for c in range(count):
+        cell, i, s, r = ever_list[0, c], ever_list[1, c], ever_list[2, c], ever_list[3, c]
+        if flags[cell] & MOVED:
+            cos_a, fl, fpe = cos_all[cell], fl_all[cell], fpe_all[cell]
+        else:
+            cos_a, fl, fpe = template[T_COS, i, s], template[T_FL, i, s], template[T_FPE, i, s]
+        a, p_f, p_mtu, p_me = _finish(flat_force[cell], cos_a, fpe, fl, fv_all[cell], flat_vm[cell], fme_b[c],
+                                      fmax[i], vmax[i], vmt[i, s])
+        flat_a[cell] = a
+        flat_pf[cell] = p_f
+        flat_mtu[cell] = p_mtu
+        flat_me[cell] = p_me
+        if not (a >= lo and a <= hi):
+            feasible[r, s] = False
