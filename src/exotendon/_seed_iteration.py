@@ -32,17 +32,17 @@ Examples
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 import numpy as np
 
 from . import _seed_jit as _jit
 from ._fiber_jit import FiberPass, FiberState
 from ._sweep_jit import seed_pass
 
-__all__ = ["BLOCK_CELLS", "SeedTemplate", "SeedRule", "seed_rule", "SeedState"]
+__all__ = ["BLOCK_CELLS", "SeedTemplate", "SeedRule", "seed_rule", "SeedOutputs", "SeedWorkspace", "SeedState"]
 
-#: Cells per block of the curve evaluations (2¹⁴: the block buffers stay in the 2nd-level cache).
-BLOCK_CELLS = 2 ** 14
+#: Cells per block of the curve evaluations (2¹⁵: the block buffers stay in the 2nd-level cache).
+BLOCK_CELLS = 2 ** 15
 
 
 @dataclass(frozen=True)
@@ -64,7 +64,7 @@ class SeedTemplate:
         m, n = force.shape
         empty = cls(force=np.ascontiguousarray(force, dtype=float), state=np.zeros((12, m, n)),
                     high=np.full((m, n), np.nan), bad=np.zeros((m, n), dtype=np.bool_))
-        one = SeedState(fibers, empty, (1, m, n), tolerance)
+        one = SeedState(fibers, empty, tolerance, SeedOutputs.empty((1, m, n)), SeedWorkspace(m * n))
         rows = np.zeros(1, dtype=np.int64)
         with np.errstate(all="ignore"):
             one.force[0] = empty.force
@@ -104,8 +104,9 @@ class SeedRule:
     ``base_force`` [N] and hip moments ``base_moment`` [N·m], the hip moment arms ``arm`` [m], the
     a = 0 moments ``low_moment`` [N·m] (all (M, N)), the flexor and extensor indices ``fi``,
     ``ei``, the rule's round-off threshold ``unmet``, the fiber state ``template`` and the rule's
-    result where the spring is slack at that state, ``slack`` = (moments (M, N), shortfall,
-    branch (N,))."""
+    result where the spring is slack at that state, ``slack`` = (moments, forces (M, N),
+    shortfall, branch, force change from ``base_force``, number of NaN forces (N,), force moved
+    (M, N))."""
 
     base_force: np.ndarray
     base_moment: np.ndarray
@@ -115,7 +116,7 @@ class SeedRule:
     ei: np.ndarray
     unmet: float
     template: SeedTemplate
-    slack: tuple[np.ndarray, np.ndarray, np.ndarray]
+    slack: tuple[np.ndarray, ...]
 
 
 def seed_rule(fibers: FiberPass, base_force: np.ndarray, base_moment: np.ndarray, arm: np.ndarray,
@@ -131,69 +132,130 @@ def seed_rule(fibers: FiberPass, base_force: np.ndarray, base_moment: np.ndarray
     mask = np.asarray(flexor_mask, dtype=bool)
     fi, ei = np.flatnonzero(mask).astype(np.int64), np.flatnonzero(~mask).astype(np.int64)
     moment, shortfall, branch = np.empty((1, m, n)), np.zeros((1, n)), np.zeros((1, n), dtype=np.int8)
+    force, change, nans = np.empty((1, m, n)), np.zeros(n), np.zeros(n, dtype=np.int64)
     empty = np.empty((0, 0))
-    seed_pass(np.zeros(1, dtype=np.int64), np.ones((1, n), dtype=np.bool_), np.zeros((1, n)), base_moment, low, arm,
-              template.high[None], fi, ei, float(unmet), moment, shortfall, branch, empty, empty,
-              np.empty(n, dtype=np.int32))
+    # the rule at every sample with M_J = 0 at the calibration's state, one sample at a time so
+    # that each sample's force change and NaN count come out separately
+    one = np.zeros(1, dtype=np.int64)
+    for s in range(n):
+        dirty = np.zeros((1, n), dtype=np.bool_)
+        dirty[0, s] = True
+        row_change, row_nans = np.zeros(1), np.zeros(1, dtype=np.int64)
+        seed_pass(one, dirty, np.zeros((1, n)), base_moment, low, arm, template.high[None], fi, ei, float(unmet),
+                  moment, shortfall, branch, empty, empty, base_force, fibers.fmax, force, True, row_change, row_nans,
+                  np.empty((4, m), dtype=np.int32), np.empty(m), 0)
+        change[s], nans[s] = row_change[0], row_nans[0]
+    moved = ~(force[0] == base_force)
+    slack = (moment[0], force[0], shortfall[0], branch[0], change, nans, moved)
     return SeedRule(base_force=base_force, base_moment=base_moment, arm=arm, low_moment=low, fi=fi, ei=ei,
-                    unmet=float(unmet), template=template, slack=(moment[0], shortfall[0], branch[0]))
+                    unmet=float(unmet), template=template, slack=slack)
+
+
+@dataclass(frozen=True)
+class SeedOutputs:
+    """The seed kernel's results over (K, M, N) (or views of a block of rows of them): ``force``
+    [N], ``moment`` [N·m], the fiber ``state`` (K, M, N), ``shortfall`` [N·m], ``branch``,
+    ``feasible`` (K, N) and each row's last force ``change`` [N] (K,)."""
+
+    force: np.ndarray
+    moment: np.ndarray
+    state: FiberState
+    shortfall: np.ndarray
+    branch: np.ndarray
+    feasible: np.ndarray
+    change: np.ndarray
+
+    @classmethod
+    def empty(cls, shape: tuple[int, int, int]) -> SeedOutputs:
+        """Uninitialized outputs of ``shape`` (K, M, N), in two allocations (above 4 MiB NumPy asks
+        for huge pages: seven or nine separate 3 MB arrays cost more in 4 kB page faults)."""
+        k, _, n = shape
+        real = np.empty((9,) + shape)
+        return cls(force=real[7], moment=real[8], state=FiberState(*real[:7]), shortfall=np.zeros((k, n)),
+                   branch=np.zeros((k, n), dtype=np.int8), feasible=np.empty((k, n), dtype=np.bool_),
+                   change=np.zeros(k))
+
+    def rows(self, r0: int, r1: int) -> SeedOutputs:
+        """Views of the rows r0:r1."""
+        return SeedOutputs(force=self.force[r0:r1], moment=self.moment[r0:r1],
+                           state=FiberState(*(getattr(self.state, f.name)[r0:r1] for f in fields(FiberState))),
+                           shortfall=self.shortfall[r0:r1], branch=self.branch[r0:r1],
+                           feasible=self.feasible[r0:r1], change=self.change[r0:r1])
+
+
+class SeedWorkspace:
+    """The per-cell scratch of the seed iteration for up to ``cells`` cells (K·M·N < 2³¹): one
+    allocation, reused by every block of rows of a kernel call (the blocks stay in cache and the
+    scratch is faulted in once)."""
+
+    def __init__(self, cells: int) -> None:
+        raw = np.empty(cells * 113, dtype=np.uint8)  # 7 float64, 14 int32 and 1 uint8 per cell
+        real = raw[:56 * cells].view(np.float64).reshape(7, cells)
+        index = raw[56 * cells:112 * cells].view(np.int32).reshape(14, cells)
+        self.cells = cells
+        self.high, self.cos, self.fl, self.fpe, self.fv, self.values, self.vnorm = real[:7]
+        # cell lists, (4, ·): flat index, muscle, sample, row
+        self.moved, self.velocity, self.ever, self.visited = index[0:4], index[4:8], index[8:12], index[12]
+        self.stamp = index[13]
+        self.stamp.fill(0)
+        self.flags = raw[112 * cells:]
+        # stamps of a velocity pass; increasing over the blocks, so a block never sees an earlier one's
+        self.iteration = 0
+        block = min(BLOCK_CELLS, cells)
+        self.buffers = dict(zip(("b", "lnorm", "fl", "fpe", "fv"), np.empty((5, block))))  # the curves' blocks
 
 
 class SeedState:
-    """One seed iteration over forces of ``shape`` (K, M, N) of the model of ``fibers`` (a
-    :class:`~exotendon._fiber_jit.FiberPass`), starting from ``template``; ``tolerance`` is the
-    activation tolerance of the bounds check."""
+    """One seed iteration over the rows of ``outputs`` (:class:`SeedOutputs`, (K, M, N)) of the model
+    of ``fibers`` (a :class:`~exotendon._fiber_jit.FiberPass`), starting from ``template``, with
+    the scratch ``workspace`` (:class:`SeedWorkspace` of at least K·M·N cells); ``tolerance`` is
+    the activation tolerance of the bounds check."""
 
-    def __init__(self, fibers: FiberPass, template: SeedTemplate, shape: tuple[int, int, int],
-                 tolerance: float) -> None:
+    def __init__(self, fibers: FiberPass, template: SeedTemplate, tolerance: float, outputs: SeedOutputs,
+                 workspace: SeedWorkspace) -> None:
         self.fibers, self.template, self.tolerance = fibers, template, float(tolerance)
-        k, m, n = shape
+        k, m, n = shape = outputs.force.shape
         size = k * m * n
-        # a few large allocations (above 4 MiB NumPy asks for huge pages: no 4 kB page faults);
-        # the per-cell arrays are written only where a cell has its own state
-        self.out = FiberState(*np.empty((7,) + shape))
-        real = np.empty((7, size))
-        self.force, self.moment = real[0].reshape(shape), real[1].reshape(shape)
-        self.high = real[2].reshape(shape)
+        ws = self.ws = workspace
+        self.outputs, self.out = outputs, outputs.state
+        self.force, self.moment = outputs.force, outputs.moment
+        self.shortfall, self.branch, self.change = outputs.shortfall, outputs.branch, outputs.change
+        self.high = ws.high[:size].reshape(shape)
         self.high[...] = template.high
-        self.cos, self.fl, self.fpe, self.fv = real[3:7]
-        index = np.empty((13, size), dtype=np.int32)  # K·M·N < 2³¹
-        # cell lists, (4, ·): flat index, muscle, sample, row
-        self.lists = {"moved": index[0:4], "velocity": index[4:8], "ever": index[8:12], "visited": index[12]}
-        self.lists["values"] = np.empty(size)
-        self.lists["vnorm"] = np.empty(size)
-        self.flags = np.zeros(size, dtype=np.uint8)
-        self.stamp = np.zeros(size, dtype=np.int32)
+        # every cell's L_T, L_M and V_M start as the calibration's (a moved cell overwrites its own)
+        for field, row in ((self.out.tendon_length, _jit.T_TENDON), (self.out.fiber_length, _jit.T_FIBER),
+                           (self.out.fiber_velocity, _jit.T_VELOCITY)):
+            field[...] = template.state[row]
+        self.cos, self.fl, self.fpe, self.fv = ws.cos[:size], ws.fl[:size], ws.fpe[:size], ws.fv[:size]
+        self.flags = ws.flags[:size]
+        self.flags.fill(0)
+        self.stamp = ws.stamp[:size]
+        self.lists = {"moved": ws.moved[:, :size], "velocity": ws.velocity[:, :size], "ever": ws.ever[:, :size],
+                      "visited": ws.visited[:size], "values": ws.values[:size], "vnorm": ws.vnorm[:size]}
         self.dirty = np.zeros((k, n), dtype=np.bool_)
-        self.shortfall = np.zeros((k, n))
-        self.branch = np.zeros((k, n), dtype=np.int8)
-        self.change = np.zeros(k)
         self.nans = np.zeros(k, dtype=np.int64)
         self.bad_count = np.full(k, int(np.count_nonzero(template.bad)), dtype=np.int64)
-        self.iteration = 0
         self.moved = 0
         self.n_ever = 0
-        block = min(BLOCK_CELLS, size)
-        self._buffers = {key: np.empty(block) for key in ("b", "lnorm", "fl", "fpe", "fv")}
+        self._buffers = ws.buffers
 
     def rule(self, rows: np.ndarray, m_j: np.ndarray, model: SeedRule, first: bool) -> None:
         """The bounded rule of ``model`` at the samples of ``rows`` whose a = 1 bounds changed
         for spring moments ``m_j`` (K, N) (``first``: every sample; where M_J = 0 the rule's
-        result at the calibration's state, ``model.slack``) and the new forces; each row's
-        ``change`` [N]."""
-        visited = self.lists["visited"]
-        count = 0
-        if first:
-            count = _jit.slack_fill(rows, m_j, self.dirty, *model.slack, self.moment, self.shortfall, self.branch,
-                                    visited)
-        empty = np.empty((0, 0))
-        count += seed_pass(rows, self.dirty, m_j, model.base_moment, model.low_moment, model.arm, self.high,
-                           model.fi, model.ei, model.unmet, self.moment, self.shortfall, self.branch, empty, empty,
-                           visited[count:])
+        result at the calibration's state, ``model.slack``), the new forces, each row's ``change``
+        [N] and the list of the cells whose force moved."""
         idx = self.lists
-        self.moved = _jit.force_pass(visited, count, first, model.base_force, model.base_moment, model.arm,
-                                     self.moment, self.force, self.fibers.fmax, rows, self.change, self.nans,
-                                     *idx["moved"], idx["values"])
+        moved = 0
+        if first:
+            moved = _jit.slack_fill(rows, m_j, self.dirty, model.slack, self.fibers.fmax, self.moment, self.force,
+                                    self.shortfall, self.branch, self.change, self.nans, idx["moved"], idx["values"])
+        else:
+            self.change[rows] = 0.0
+        empty = np.empty((0, 0))
+        self.moved = seed_pass(rows, self.dirty, m_j, model.base_moment, model.low_moment, model.arm, self.high,
+                               model.fi, model.ei, model.unmet, self.moment, self.shortfall, self.branch, empty, empty,
+                               model.base_force, self.fibers.fmax, self.force, first, self.change, self.nans,
+                               idx["moved"], idx["values"], moved)
 
     def evaluate(self, rows: np.ndarray, plain: bool) -> np.ndarray:
         """The fiber state of the moved cells, the fiber velocity within their fd4 stencil, the
@@ -201,21 +263,21 @@ class SeedState:
         whose bound changed) and the bounds check; returns whether each of ``rows`` has every
         activation in [0, 1] to the tolerance."""
         f, b, idx, t = self.fibers, self._buffers, self.lists, self.template.state
-        self.iteration += 1
+        self.ws.iteration += 1
         moved = self.moved
         lt_all, lm_all = self.out.tendon_length.reshape(-1), self.out.fiber_length.reshape(-1)
         for c0 in range(0, moved, BLOCK_CELLS):
             c1 = min(c0 + BLOCK_CELLS, moved)
-            k = {key: v[:c1 - c0] for key, v in b.items()}
+            strain, lnorm, fl, fpe = (b[key][:c1 - c0] for key in ("b", "lnorm", "fl", "fpe"))
             if f.compliant:
-                f.curves.tendon_force_length_inverse(idx["values"][c0:c1], k["b"])
-            _jit.moved_geometry(*idx["moved"][:3], c0, c1, k["b"], f.compliant, f.lmt, f.ls, f.l0,
-                                f.height, f.strain_scale, self.flags, lt_all, lm_all, self.cos, k["lnorm"])
-            f.curves.active_force_length(k["lnorm"], k["fl"])
-            f.curves.passive_force_length(k["lnorm"], k["fpe"])
-            _jit.store_length_curves(idx["moved"][0], c0, c1, k["fl"], k["fpe"], self.fl, self.fpe)
+                f.curves.tendon_force_length_inverse(idx["values"][c0:c1], strain)
+            _jit.moved_geometry(*idx["moved"][:3], c0, c1, strain, f.compliant, f.lmt, f.ls, f.l0, f.height,
+                                f.strain_scale, self.flags, lt_all, lm_all, self.cos, lnorm)
+            f.curves.active_force_length(lnorm, fl)
+            f.curves.passive_force_length(lnorm, fpe)
+            _jit.store_length_curves(idx["moved"][0], c0, c1, fl, fpe, self.fl, self.fpe)
         count, self.n_ever = _jit.velocity_cells(
-            idx["moved"], moved, self.iteration, self.stamp, self.flags, f.compliant, lm_all, t[_jit.T_FIBER],
+            idx["moved"], moved, self.ws.iteration, self.stamp, self.flags, f.compliant, lm_all, t[_jit.T_FIBER],
             self.cos, t[_jit.T_COS], f.vmt, f.vmax, f.fd4, f.step, self.out.fiber_velocity.reshape(-1), idx["ever"],
             self.n_ever, idx["velocity"], idx["vnorm"])
         flat_force, flat_high = self.force.reshape(-1), self.high.reshape(-1)
@@ -234,7 +296,7 @@ class SeedState:
         activation of the sample in [0, 1] to the tolerance (``fme_out``: f_ME of the cells with
         their own velocity, in cell order, for the template)."""
         f, o, t, idx = self.fibers, self.out, self.template.state, self.lists
-        self.feasible = np.empty(shortfall.shape, dtype=np.bool_)
+        self.feasible = self.outputs.feasible
         _jit.finish_cells(self.force, shortfall, self.flags, self.cos, self.fl, self.fpe, t, f.fmax, f.vmax, f.vmt,
                           balance_tolerance, self.tolerance, o.activation, o.tendon_length, o.fiber_length,
                           o.fiber_velocity, o.fiber_power, o.mtu_power, o.metabolic_power, self.feasible)

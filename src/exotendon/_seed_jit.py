@@ -27,7 +27,7 @@ from numba import njit
 
 from .muscle import ACTIVE_MULTIPLIER_FLOOR, MIN_FIBER_PROJECTION
 
-__all__ = ["MOVED", "VELOCITY", "BAD_KNOWN", "BAD", "slack_fill", "force_pass", "moved_geometry",
+__all__ = ["MOVED", "VELOCITY", "BAD_KNOWN", "BAD", "slack_fill", "moved_geometry",
            "store_length_curves", "velocity_cells", "range_cells", "finish_cells", "finish_velocity_cells",
            "metabolic_list"]
 
@@ -68,68 +68,44 @@ def _wrap(t, n):
 
 
 @njit(**_J)
-def slack_fill(rows, m_j, dirty, moment0, shortfall0, branch0, moment, shortfall, branch, visited):
+def slack_fill(rows, m_j, dirty, slack, fmax, moment, force, shortfall, branch, change, nans, moved_list, normalized):
     """First iteration: mark the samples of ``rows`` with a spring moment ``dirty`` (for the rule)
-    and give the others (M_J = 0) the rule's result at the calibration's state, ``moment0``
-    (M, N), ``shortfall0``, ``branch0`` (N,) (the same inputs at every stiffness, so the same
-    result); those samples as r·N + n into ``visited``. Returns their number."""
+    and give the others (M_J = 0) the rule's result at the calibration's state (the same inputs
+    at every stiffness, so the same result): ``slack`` = (moments, forces (M, N), shortfall,
+    branch, force change from the calibration's, number of NaN forces (N,), moved (M, N): force ≠
+    the calibration's), which also start ``change`` and ``nans`` (K,); the cells whose force moved
+    into ``moved_list`` (4, ·) with F / F_max into ``normalized``. Returns their number."""
+    moment0, force0, shortfall0, branch0, e0, nan0, moved0 = slack
     _, m, n = moment.shape
-    count = 0
+    moved = 0
     for r in rows:
+        # every sample gets the slack result (contiguous copies); the rule overwrites the others
+        for i in range(m):
+            for s in range(n):
+                moment[r, i, s] = moment0[i, s]
+                force[r, i, s] = force0[i, s]
+        worst = 0.0
+        count = 0
         for s in range(n):
             if m_j[r, s] != 0.0:
                 dirty[r, s] = True
                 continue
             for i in range(m):
-                moment[r, i, s] = moment0[i, s]
+                if moved0[i, s]:  # a baseline clipped at the calibration's state (rare)
+                    moved_list[0, moved] = (r * m + i) * n + s
+                    moved_list[1, moved] = i
+                    moved_list[2, moved] = s
+                    moved_list[3, moved] = r
+                    normalized[moved] = _slack(force0[i, s] / fmax[i])
+                    moved += 1
             shortfall[r, s] = shortfall0[s]
             branch[r, s] = branch0[s]
-            visited[count] = r * n + s
-            count += 1
-    return count
-
-
-@njit(**_J)
-def force_pass(visited, count, first, base_force, base_moment, arm, moment, force, fmax, rows, change, nans,
-               cells, mus, aux, rws, normalized):
-    """MTU forces F = F_base + (M_new − M_base) / arm at the ``count`` samples ``visited`` (so that
-    J = 0 is exact), written into ``force`` (K, M, N); ``first``: the previous forces are the
-    calibration's. Each of ``rows`` gets ``change`` = max |ΔF| [N] over its visited samples, NaN
-    where any of its forces is NaN (``nans`` (K,) counts them). The cells whose force moved (NaN
-    never equals) into ``cells``, ``mus``, ``aux`` (sample), ``rws`` (row), F / F_max into
-    ``normalized``. Returns their number."""
-    _, m, n = force.shape
-    for r in rows:
-        change[r] = 0.0
-    moved = 0
-    for j in range(count):
-        v = visited[j]
-        r = v // n
-        s = v - r * n
-        worst = change[r]
-        for i in range(m):
-            old = base_force[i, s] if first else force[r, i, s]
-            f = base_force[i, s] + (moment[r, i, s] - base_moment[i, s]) / arm[i, s]
-            e = abs(f - old)
+            e = e0[s]
             if e > worst or e != e:
                 worst = e
-            if f != f:
-                nans[r] += 1
-            if old != old and not first:
-                nans[r] -= 1
-            force[r, i, s] = f
-            if not f == old:
-                cell = (r * m + i) * n + s
-                cells[moved] = cell
-                mus[moved] = i
-                aux[moved] = s
-                rws[moved] = r
-                normalized[moved] = _slack(f / fmax[i])
-                moved += 1
+            count += nan0[s]
         change[r] = worst
-    for r in rows:
-        if nans[r] > 0:
-            change[r] = np.nan
+        nans[r] = count
     return moved
 
 
@@ -165,7 +141,8 @@ def velocity_cells(moved_list, moved, iteration, stamp, flags, compliant, lm_all
                    step, vm_all, ever_list, n_ever, velocity_list, vnorm):
     """The cells whose fiber velocity can have changed: within the fd4 stencil s − 2 … s + 2 of a
     moved cell (rigid tendon: the cell itself), once each (``stamp`` = ``iteration``). Their
-    fiber velocity (periodic fd4 derivative of L_M; rigid: cos α V_MT) into ``vm_all``, flat index,
+    fiber velocity (periodic fd4 derivative of L_M, ``lm_all`` (every cell's); rigid: cos α V_MT) into
+    ``vm_all``, flat index,
     muscle, sample and row into the rows of ``velocity_list`` (4, ·), ṽ = −V_M / V_max into
     ``vnorm``; a cell evaluated for the first time is appended to ``ever_list`` (4, ·) from
     ``n_ever``. The moved cells are ``moved_list`` (4, ·) (flat index, muscle, sample, row; no
@@ -184,14 +161,12 @@ def velocity_cells(moved_list, moved, iteration, stamp, flags, compliant, lm_all
             if stamp[vc] == iteration:
                 continue
             stamp[vc] = iteration
-            if compliant:
-                # L_M of the stencil, each the cell's own or the template's (no helper taking the
-                # arrays: its reference counting would cost more than the arithmetic)
-                t0, t1, t2, t3 = _wrap(t - 2, n), _wrap(t - 1, n), _wrap(t + 1, n), _wrap(t + 2, n)
-                y0 = lm_all[base + t0] if flags[base + t0] & MOVED else lm0[i, t0]
-                y1 = lm_all[base + t1] if flags[base + t1] & MOVED else lm0[i, t1]
-                y2 = lm_all[base + t2] if flags[base + t2] & MOVED else lm0[i, t2]
-                y3 = lm_all[base + t3] if flags[base + t3] & MOVED else lm0[i, t3]
+            if compliant:  # L_M of the stencil (``lm_all`` holds every cell's: its own or the template's)
+                if 2 <= t < n - 2:
+                    y0, y1, y2, y3 = lm_all[vc - 2], lm_all[vc - 1], lm_all[vc + 1], lm_all[vc + 2]
+                else:
+                    y0, y1 = lm_all[base + _wrap(t - 2, n)], lm_all[base + _wrap(t - 1, n)]
+                    y2, y3 = lm_all[base + _wrap(t + 1, n)], lm_all[base + _wrap(t + 2, n)]
                 vm = (a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3) / step
             else:
                 cos_a = cos_all[vc] if flags[vc] & MOVED else cos0[i, t]
@@ -277,13 +252,12 @@ def finish_cells(force, shortfall, flags, cos_all, fl_all, fpe_all, template, fm
                  mtu_power, metabolic, feasible):
     """The reported fiber state of every cell (K, M, N) but the activation and powers of those
     with their own fiber velocity (:func:`finish_velocity_cells`): the ``template``'s (12, M, N)
-    where nothing moved, else computed at the cell's force and own length state (its own L_T,
-    L_M and V_M are in ``tendon_length``, ``fiber_length``, ``fiber_velocity`` already); and
+    where nothing moved, else computed at the cell's force and own length state (every cell's
+    L_T, L_M and V_M are in ``tendon_length``, ``fiber_length``, ``fiber_velocity`` already); and
     ``feasible`` (K, N) = |shortfall| ≤ ``balance_tolerance`` and those activations in [0, 1] to
     ``activation_tolerance``."""
     k, m, n = force.shape
     lo, hi = -activation_tolerance, 1.0 + activation_tolerance
-    flat_lt, flat_lm, flat_vm = tendon_length.reshape(-1), fiber_length.reshape(-1), fiber_velocity.reshape(-1)
     for r in range(k):
         for s in range(n):
             feasible[r, s] = abs(shortfall[r, s]) <= balance_tolerance
@@ -292,12 +266,8 @@ def finish_cells(force, shortfall, flags, cos_all, fl_all, fpe_all, template, fm
             for s in range(n):
                 cell = c0 + s
                 f = flags[cell]
-                if not f & MOVED:
-                    flat_lt[cell] = template[T_TENDON, i, s]
-                    flat_lm[cell] = template[T_FIBER, i, s]
                 if f & VELOCITY:
                     continue
-                flat_vm[cell] = template[T_VELOCITY, i, s]
                 if f & MOVED:
                     a, p_f, p_mtu, p_me = _finish(force[r, i, s], cos_all[cell], fpe_all[cell], fl_all[cell],
                                                   template[T_FV, i, s], template[T_VELOCITY, i, s],

@@ -110,14 +110,20 @@ _LO, _HI, _AF, _NEWF, _W1, _W2, _ROOM, _GIVEN, _MORE, _OPEN, _COL = range(3, 14)
 
 @njit(cache=True, error_model="numpy")
 def seed_pass(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, shortfall, branch, demand, extra,
-              visited):
+              base_force, fmax, force, first, change, nans, moved_list, normalized, moved):
     """The bounded seed rule (``redistribution.bounded_seed``) at the samples ``dirty`` (K, N) of the
     stiffness rows ``rows`` (and marks them clean): spring moment ``m_j`` (K, N), baseline ``base``
     and moment at a = 0 ``low`` (M, N), at a = 1 ``arm`` (M, N) × ``high`` (K, M, N) [N·m];
     ``fi`` / ``ei`` the flexor and extensor indices. Writes the new moments into ``moment``
     (K, M, N), ``shortfall`` and ``branch`` (K, N), and when ``demand`` is (K, N) (not empty) the
-    flexor demand T and the extensor extra into ``demand``, ``extra``; each visited sample as
-    r·N + n into ``visited``. Returns the number visited.
+    flexor demand T and the extensor extra into ``demand``, ``extra``.
+
+    When ``force`` is (K, M, N) (not empty; the sweep's seed iteration), also the MTU forces
+    F = ``base_force`` + (M_new − M_base) / arm (so that J = 0 is exact; ``first``: the previous
+    forces are ``base_force``), each row's ``change`` = max |ΔF| [N] over its samples (updated;
+    NaN where ``nans`` (K,), which counts the NaN forces, is > 0), and each cell whose force moved
+    (NaN never equals) appended to ``moved_list`` (4, ·: flat index, muscle, sample, row) from
+    ``moved``, with F / F_max (``fmax``) into ``normalized``. Returns the new number of moved cells.
 
     One sample at a time on the named rows of one scratch array, all in this one function: the
     water-filling (a muscle group's share of an amount in proportion to weights, each capped at its
@@ -128,15 +134,13 @@ def seed_pass(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, sho
     n_m, n = base.shape
     nf, ne = fi.size, ei.size
     keep = demand.shape[0] > 0
+    sweep = force.shape[0] > 0
     ws = np.empty((14, n_m))
-    count = 0
     for r in rows:
         for s in range(n):
             if not dirty[r, s]:
                 continue
             dirty[r, s] = False
-            visited[count] = r * n + s
-            count += 1
             mj = m_j[r, s]
             # the baseline clipped into its range; a baseline outside it by round-off only, or
             # by less than the calibration's activation tolerance (BASELINE_SLACK of the
@@ -269,7 +273,34 @@ def seed_pass(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, sho
                 extra[r, s] = extra_s
             for i in range(n_m):
                 moment[r, i, s] = ws[_COL, i]
-    return count
+            if not sweep:
+                continue
+            worst = change[r]
+            for i in range(n_m):
+                old = base_force[i, s] if first else force[r, i, s]
+                f = base_force[i, s] + (ws[_COL, i] - base[i, s]) / arm[i, s]
+                e = abs(f - old)
+                if e > worst or e != e:
+                    worst = e
+                if f != f:
+                    nans[r] += 1
+                if old != old and not first:
+                    nans[r] -= 1
+                force[r, i, s] = f
+                if not f == old:
+                    moved_list[0, moved] = (r * n_m + i) * n + s
+                    moved_list[1, moved] = i
+                    moved_list[2, moved] = s
+                    moved_list[3, moved] = r
+                    x = f / fmax[i]
+                    normalized[moved] = x if x > 0.0 or x != x else 0.0  # np.maximum(x, 0): −0 → +0
+                    moved += 1
+            change[r] = worst
+    if sweep:
+        for r in rows:
+            if nans[r] > 0:
+                change[r] = np.nan
+    return moved
 
 
 def seed_rows(base: np.ndarray, m_j: np.ndarray, low: np.ndarray, high: np.ndarray, fi: np.ndarray,
@@ -291,8 +322,9 @@ def seed_rows(base: np.ndarray, m_j: np.ndarray, low: np.ndarray, high: np.ndarr
     new = np.empty((1, n_m, s))
     out = np.empty((3, 1, s))
     branch = np.empty((1, s), dtype=np.int8)
+    none = np.empty((0, 0, 0))
     seed_pass(np.zeros(1, dtype=np.int64), np.ones((1, s), dtype=np.bool_), c(m_j).reshape(1, s), c(base), c(low),
               np.ones((n_m, s)), c(high).reshape(1, n_m, s), np.asarray(fi, dtype=np.int64),
-              np.asarray(ei, dtype=np.int64), float(unmet), new, out[0], branch, out[1], out[2],
-              np.empty(s, dtype=np.int32))
+              np.asarray(ei, dtype=np.int64), float(unmet), new, out[0], branch, out[1], out[2], c(base), np.ones(n_m),
+              none, False, np.zeros(1), np.zeros(1, dtype=np.int64), np.empty((4, 0), dtype=np.int32), np.empty(0), 0)
     return new[0], out[0, 0], out[1, 0], out[2, 0], branch[0]

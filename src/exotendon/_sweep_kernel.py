@@ -69,6 +69,9 @@ SEED_PLAIN_ITERATIONS = 1
 SEED_FLOOR_BISECTIONS = 48
 #: Seed mode: a stiffness row has converged when no force changes by more than this [N].
 SEED_FORCE_TOLERANCE = 1e-2
+#: Seed mode: cells (stiffness × muscle × sample) per block of stiffness rows iterated together
+#: (their scratch, 113 B a cell, stays in cache; the values do not depend on it).
+SEED_BLOCK_CELLS = 2 ** 17
 
 
 
@@ -326,6 +329,29 @@ def seed_rule(model: SweepModel) -> _seed.SeedRule:
     return model.cache["seed"]
 
 
+def _seed_block(model: SweepModel, seed: _seed.SeedRule, fibers: _fiber.FiberPass, m_j: np.ndarray,
+                part: _seed.SeedOutputs, workspace: _seed.SeedWorkspace) -> int:
+    """The seed iteration of the stiffness rows of ``part`` (spring moments ``m_j``), to its end;
+    returns the number of iterations of its slowest row (the rows are independent)."""
+    state = _seed.SeedState(fibers, seed.template, ACTIVATION_TOLERANCE, part, workspace)
+    rows = np.flatnonzero(np.any(m_j != 0.0, axis=-1))
+    idle = np.setdiff1d(np.arange(part.force.shape[0]), rows)  # J = 0 rows: the calibration
+    part.force[idle], part.moment[idle] = model.base_force, model.base_moment
+    iterations = 0
+    for iterations in range(1, SEED_MAX_ITERATIONS + 1):
+        # the bounded rule and the new forces, compiled, one pass over the rows (issue 13)
+        state.rule(rows, m_j, seed, iterations == 1)
+        if rows.size == 0:
+            break
+        in_bounds = state.evaluate(rows, iterations <= SEED_PLAIN_ITERATIONS)
+        done = (part.change[rows] <= SEED_FORCE_TOLERANCE) & in_bounds
+        rows = rows[~done]
+        if rows.size == 0:
+            break
+    state.finish(part.shortfall, BALANCE_TOLERANCE)
+    return iterations
+
+
 def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float], None] = no_report) -> dict[str, Any]:
     """Bounded seed redistribution (eqs. 21–22 on the active parts) for spring moments ``m_j`` (K, N).
 
@@ -346,39 +372,33 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     other cell is the same function of the same inputs.
     """
     k, n = m_j.shape
+    m = model.base_force.shape[0]
     seed = seed_rule(model)
+    fibers = fiber_pass(model)
     m_j = np.ascontiguousarray(m_j, dtype=float)
-    rows = np.flatnonzero(np.any(m_j != 0.0, axis=-1))
-    state = _seed.SeedState(fiber_pass(model), seed.template, (k,) + model.base_force.shape, ACTIVATION_TOLERANCE)
-    idle = np.setdiff1d(np.arange(k), rows)  # J = 0 rows: the calibration
-    state.force[idle], state.moment[idle] = model.base_force, model.base_moment
+    out = _seed.SeedOutputs.empty((k, m, n))
+    # blocks of stiffness rows (independent), each iterated to its end: the block's scratch stays
+    # in cache and is reused (faulted in once)
+    block = max(1, min(k, SEED_BLOCK_CELLS // (m * n)))
+    workspace = _seed.SeedWorkspace(block * m * n)
     iterations = 0
-    for iterations in range(1, SEED_MAX_ITERATIONS + 1):
-        # the bounded rule and the new forces, compiled, one pass over the rows (issue 13)
-        state.rule(rows, m_j, seed, iterations == 1)
-        if rows.size == 0:
-            break
-        with np.errstate(all="ignore"):
-            in_bounds = state.evaluate(rows, iterations <= SEED_PLAIN_ITERATIONS)
-        done = (state.change[rows] <= SEED_FORCE_TOLERANCE) & in_bounds
-        rows = rows[~done]
-        if rows.size == 0:
-            break
-    report("redistribution", 1.0)
     with np.errstate(all="ignore"):
-        fiber_state = state.finish(state.shortfall, BALANCE_TOLERANCE)
+        for r0 in range(0, k, block):
+            part = out.rows(r0, min(k, r0 + block))
+            iterations = max(iterations, _seed_block(model, seed, fibers, m_j[r0:r0 + block], part, workspace))
+            report("redistribution", min(1.0, (r0 + block) / k))
     report("fiber state", 1.0)
     return {
-        "moment": state.moment,
-        "force": state.force,
-        "state": fiber_state,
-        "feasible": state.feasible,
-        "converged": np.broadcast_to((state.change <= SEED_FORCE_TOLERANCE)[:, None], (k, n)),
-        "shortfall": state.shortfall,
-        "residual": state.change,
+        "moment": out.moment,
+        "force": out.force,
+        "state": out.state,
+        "feasible": out.feasible,
+        "converged": np.broadcast_to((out.change <= SEED_FORCE_TOLERANCE)[:, None], (k, n)),
+        "shortfall": out.shortfall,
+        "residual": out.change,
         "sample_residual": np.zeros((k, n)),
         "iterations": iterations,
-        "branch": state.branch,
+        "branch": out.branch,
         "qp_activation": None,
     }
 
