@@ -143,7 +143,8 @@ def seed_rule(fibers: FiberPass, base_force: np.ndarray, base_moment: np.ndarray
         row_change, row_nans = np.zeros(1), np.zeros(1, dtype=np.int64)
         seed_pass(one, dirty, np.zeros((1, n)), base_moment, low, arm, template.high[None], fi, ei, float(unmet),
                   moment, shortfall, branch, empty, empty, base_force, fibers.fmax, force, True, row_change, row_nans,
-                  np.empty((4, m), dtype=np.int32), np.empty(m), 0)
+                  np.empty((4, m), dtype=np.int32), np.empty(m), 0, np.empty((0, 0), dtype=np.bool_),
+                  np.empty((0, 0, 0)))
         change[s], nans[s] = row_change[0], row_nans[0]
     moved = ~(force[0] == base_force)
     slack = (moment[0], force[0], shortfall[0], branch[0], change, nans, moved)
@@ -189,16 +190,17 @@ class SeedWorkspace:
     scratch is faulted in once)."""
 
     def __init__(self, cells: int) -> None:
-        raw = np.empty(cells * 113, dtype=np.uint8)  # 7 float64, 14 int32 and 1 uint8 per cell
-        real = raw[:56 * cells].view(np.float64).reshape(7, cells)
-        index = raw[56 * cells:112 * cells].view(np.int32).reshape(14, cells)
+        raw = np.empty(cells * 122, dtype=np.uint8)  # 8 float64, 14 int32 and 2 uint8 per cell
+        real = raw[:64 * cells].view(np.float64).reshape(8, cells)
+        index = raw[64 * cells:120 * cells].view(np.int32).reshape(14, cells)
         self.cells = cells
-        self.high, self.cos, self.fl, self.fpe, self.fv, self.values, self.vnorm = real[:7]
+        self.high, self.cos, self.fl, self.fpe, self.fv, self.values, self.vnorm, self.given = real
         # cell lists, (4, ·): flat index, muscle, sample, row
         self.moved, self.velocity, self.ever, self.visited = index[0:4], index[4:8], index[8:12], index[12]
         self.stamp = index[13]
         self.stamp.fill(0)
-        self.flags = raw[112 * cells:]
+        self.flags = raw[120 * cells:121 * cells]
+        self.cert = raw[121 * cells:].view(np.bool_)  # the rule's certificates (SeedState)
         # stamps of a velocity pass; increasing over the blocks, so a block never sees an earlier one's
         self.iteration = 0
         block = min(BLOCK_CELLS, cells)
@@ -233,6 +235,10 @@ class SeedState:
         self.lists = {"moved": ws.moved[:, :size], "velocity": ws.velocity[:, :size], "ever": ws.ever[:, :size],
                       "visited": ws.visited[:size], "values": ws.values[:size], "vnorm": ws.vnorm[:size]}
         self.dirty = np.zeros((k, n), dtype=np.bool_)
+        # samples whose rule result is known not to move with their a = 1 bounds (seed_pass)
+        self.cert = ws.cert[:k * n].reshape(k, n)
+        self.cert.fill(False)
+        self.given = ws.given[:size].reshape(k, m, n)
         self.nans = np.zeros(k, dtype=np.int64)
         self.bad_count = np.full(k, int(np.count_nonzero(template.bad)), dtype=np.int64)
         self.moved = 0
@@ -255,7 +261,7 @@ class SeedState:
         self.moved = seed_pass(rows, self.dirty, m_j, model.base_moment, model.low_moment, model.arm, self.high,
                                model.fi, model.ei, model.unmet, self.moment, self.shortfall, self.branch, empty, empty,
                                model.base_force, self.fibers.fmax, self.force, first, self.change, self.nans,
-                               idx["moved"], idx["values"], moved)
+                               idx["moved"], idx["values"], moved, self.cert, self.given)
 
     def evaluate(self, rows: np.ndarray, plain: bool) -> np.ndarray:
         """The fiber state of the moved cells, the fiber velocity within their fd4 stencil, the

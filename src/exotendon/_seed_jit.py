@@ -147,16 +147,35 @@ def velocity_cells(moved_list, moved, iteration, stamp, flags, compliant, lm_all
     ``vnorm``; a cell evaluated for the first time is appended to ``ever_list`` (4, ·) from
     ``n_ever``. The moved cells are ``moved_list`` (4, ·) (flat index, muscle, sample, row; no
     integer division per cell: it cost more than the arithmetic). Returns (their number, the new
-    length of ``ever_list``)."""
+    length of ``ever_list``).
+
+    The moved cells of a row come mostly in runs of consecutive samples, whose stencils overlap:
+    each muscle keeps the interval of (unwrapped) samples s − 2 … s + 2 of its row already
+    stamped, and only the rest of a stencil is looked up (the stamps still decide)."""
     m, n = lm0.shape
     a0, a1, a2, a3 = fd4[0], fd4[1], fd4[2], fd4[3]
     reach = 2 if compliant else 0
     count = 0
+    lo_cov = np.zeros(m, dtype=np.int64)  # per muscle: samples lo_cov ... hi_cov of the row are stamped
+    hi_cov = np.full(m, -1 - 2 * reach - 2, dtype=np.int64)
+    row = -1
     for c in range(moved):
         cell, i, s, r = moved_list[0, c], moved_list[1, c], moved_list[2, c], moved_list[3, c]
+        if r != row:
+            row = r
+            for k in range(m):
+                hi_cov[k] = -1 - 2 * reach - 2
+                lo_cov[k] = 0
         base = cell - s  # the row-muscle's sample 0
-        for d in range(-reach, reach + 1):
-            t = _wrap(s + d, n)
+        first, last = s - reach, s + reach
+        if lo_cov[i] <= first <= hi_cov[i] + 1:  # the stencil extends the stamped interval
+            start = max(first, hi_cov[i] + 1)
+            hi_cov[i] = max(hi_cov[i], last)
+        else:
+            start = first
+            lo_cov[i], hi_cov[i] = first, last
+        for d in range(start, last + 1):
+            t = _wrap(d, n)
             vc = base + t
             if stamp[vc] == iteration:
                 continue

@@ -110,7 +110,7 @@ _LO, _HI, _AF, _NEWF, _W1, _W2, _ROOM, _GIVEN, _MORE, _OPEN, _COL = range(3, 14)
 
 @njit(cache=True, error_model="numpy")
 def seed_pass(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, shortfall, branch, demand, extra,
-              base_force, fmax, force, first, change, nans, moved_list, normalized, moved):
+              base_force, fmax, force, first, change, nans, moved_list, normalized, moved, cert, given):
     """The bounded seed rule (``redistribution.bounded_seed``) at the samples ``dirty`` (K, N) of the
     stiffness rows ``rows`` (and marks them clean): spring moment ``m_j`` (K, N), baseline ``base``
     and moment at a = 0 ``low`` (M, N), at a = 1 ``arm`` (M, N) × ``high`` (K, M, N) [N·m];
@@ -125,6 +125,15 @@ def seed_pass(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, sho
     (NaN never equals) appended to ``moved_list`` (4, ·: flat index, muscle, sample, row) from
     ``moved``, with F / F_max (``fmax``) into ``normalized``. Returns the new number of moved cells.
 
+    When ``cert`` (K, N) is not empty, a sample whose result provably does not depend on its
+    a = 1 moments within limits is marked there, with the extensors' shares ``given`` (K, E, N)
+    (−1: none): M_J ≥ 0, every baseline strictly inside its range (so not clipped), the extensors'
+    fill a no-op or a single round by active extension that capped nobody, and the second fill a
+    no-op. Such a sample is not recomputed while its baselines stay strictly inside the new ranges
+    and each share stays below its extensor's new room: the rule would give the same bits (it reads
+    the a = 1 moments only through the clip, the rooms and the capacities, which then do not
+    change its arithmetic).
+
     One sample at a time on the named rows of one scratch array, all in this one function: the
     water-filling (a muscle group's share of an amount in proportion to weights, each capped at its
     room, the excess of a capped muscle going to the others; at most M rounds) is the loop over
@@ -135,13 +144,33 @@ def seed_pass(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, sho
     nf, ne = fi.size, ei.size
     keep = demand.shape[0] > 0
     sweep = force.shape[0] > 0
+    certify = cert.shape[0] > 0
     ws = np.empty((14, n_m))
     for r in rows:
         for s in range(n):
             if not dirty[r, s]:
                 continue
             dirty[r, s] = False
+            if certify and cert[r, s]:  # the last result still holds?
+                same = True
+                for i in range(n_m):
+                    b, q, h = base[i, s], low[i, s], arm[i, s] * high[r, i, s]
+                    if not min(q, h) < b < max(q, h):
+                        same = False
+                        break
+                if same:
+                    for k in range(ne):
+                        g = given[r, k, s]
+                        if g >= 0.0:
+                            i = ei[k]
+                            q, h = low[i, s], arm[i, s] * high[r, i, s]
+                            if not g < max(base[i, s] - min(q, h), 0.0):
+                                same = False
+                                break
+                if same:
+                    continue
             mj = m_j[r, s]
+            inside = True
             # the baseline clipped into its range; a baseline outside it by round-off only, or
             # by less than the calibration's activation tolerance (BASELINE_SLACK of the
             # a = 0 ... 1 range), is inside
@@ -153,6 +182,7 @@ def seed_pass(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, sho
                 lo, hi = min(q, h), max(q, h)
                 ws[_LO, i] = lo
                 ws[_HI, i] = hi
+                inside = inside and lo < b < hi
                 c = min(max(b, lo), hi)
                 d = abs(c - b)
                 ws[_COL, i] = b if (d <= unmet * (1.0 + abs(b)) or d <= BASELINE_SLACK * (hi - lo)) else c
@@ -179,6 +209,7 @@ def seed_pass(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, sho
             s1 = 0.0
             clipped = 0.0
             fills = 4 if neg > 0.0 else 2
+            certified = inside and fills == 2
             for stage in range(fills):
                 if stage == 0:  # the rest to the active extensors (by capacity if none is active)
                     amount, w_row, given_row, g = rest, (_W1 if active_sum > 0.0 else _W2), _GIVEN, ne
@@ -209,10 +240,13 @@ def seed_pass(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, sho
                     ws[given_row, k] = 0.0
                 total = 0.0
                 left = 0.0 if amount <= unmet else amount
+                noop = not left > 0.0
+                n_rounds = 0
                 if left > 0.0:
                     for k in range(g):
                         ws[_OPEN, k] = 1.0 if (ws[w_row, k] > 0.0 and ws[_ROOM, k] > 0.0) else 0.0
                     for _ in range(n_m):
+                        n_rounds += 1
                         w_sum = 0.0
                         for k in range(g):
                             w_sum += ws[w_row, k] if ws[_OPEN, k] > 0.0 else 0.0
@@ -237,6 +271,16 @@ def seed_pass(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, sho
                         total += ws[given_row, k]
                 if stage == 0:
                     extra_s = total
+                    if certify:
+                        one = noop or (w_row == _W1 and n_rounds == 1 and left == 0.0)
+                        for k in range(ne):
+                            given[r, k, s] = -1.0
+                            if not noop and ws[_W1, k] > 0.0:
+                                one = one and ws[_OPEN, k] > 0.0  # open, and not capped
+                                given[r, k, s] = ws[_GIVEN, k]
+                        certified = certified and one
+                elif stage == 1:
+                    certified = certified and noop
                 elif stage == 2:
                     s1 = total
             added_sum = 0.0
@@ -271,6 +315,8 @@ def seed_pass(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, sho
             if keep:
                 demand[r, s] = t
                 extra[r, s] = extra_s
+            if certify:
+                cert[r, s] = certified
             for i in range(n_m):
                 moment[r, i, s] = ws[_COL, i]
             if not sweep:
@@ -326,5 +372,6 @@ def seed_rows(base: np.ndarray, m_j: np.ndarray, low: np.ndarray, high: np.ndarr
     seed_pass(np.zeros(1, dtype=np.int64), np.ones((1, s), dtype=np.bool_), c(m_j).reshape(1, s), c(base), c(low),
               np.ones((n_m, s)), c(high).reshape(1, n_m, s), np.asarray(fi, dtype=np.int64),
               np.asarray(ei, dtype=np.int64), float(unmet), new, out[0], branch, out[1], out[2], c(base), np.ones(n_m),
-              none, False, np.zeros(1), np.zeros(1, dtype=np.int64), np.empty((4, 0), dtype=np.int32), np.empty(0), 0)
+              none, False, np.zeros(1), np.zeros(1, dtype=np.int64), np.empty((4, 0), dtype=np.int32), np.empty(0), 0,
+              np.empty((0, 0), dtype=np.bool_), none)
     return new[0], out[0, 0], out[1, 0], out[2, 0], branch[0]

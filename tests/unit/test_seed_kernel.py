@@ -1,0 +1,152 @@
+"""The seed kernel's bookkeeping (issue 13: exotendon._seed_iteration, exotendon._seed_jit) is exact.
+
+The seed iteration evaluates the fiber state only of the cells whose force moved from the
+calibration's (every other cell keeps the J-independent template), re-runs the bounded rule only
+where its a = 1 bounds changed (and skips a sample whose result provably does not depend on them),
+and works through the stiffness rows in blocks. None of that may change a bit:
+
+* the reported fiber state is the compiled inverse dynamics (``FiberPass.state``, itself
+  tests/unit/test_fiber_jit.py's reference) at the kernel's own forces, ``array_equal``;
+* the template is ``FiberPass.state`` at the calibration's forces, and its a = 1 force the
+  force-range relation F = cos α F_max (f_PE + f_L f_V);
+* the rule's certificate never skips a sample whose result would change (random instances,
+  the bounds moved a little and a lot), and ``seed_rows`` is the rule without it;
+* blocks of one stiffness row give the answers of the default blocks, bit for bit, on the
+  calibration stored in tests/data (tests/unit/test_sweep_reference.py pins the answers).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from exotendon import _sweep_jit, _sweep_kernel
+from exotendon.calibration.results import Calibration
+from exotendon.muscle import ACTIVE_MULTIPLIER_FLOOR
+from exotendon.redistribution import UNMET
+from exotendon.spring import LinearTorsionalSpring
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+FIELDS = ("activation", "tendon_length", "fiber_length", "fiber_velocity", "fiber_power", "mtu_power",
+          "metabolic_power")
+
+
+@pytest.fixture(scope="module")
+def model():
+    cal = Calibration.load(DATA / "sweep_calibration.json")
+    ts = json.loads((DATA / "sweep_calibration_timeseries.json").read_text())
+    stored = xr.Dataset({k: (("muscle", "cycle"), v) for k, v in ts.items()})
+    return _sweep_kernel.sweep_model(dataclasses.replace(cal, timeseries=stored))
+
+
+def spring_moments(model, grid):
+    return np.asarray(LinearTorsionalSpring().moment(model.hip, np.asarray(grid, dtype=float)), dtype=float)
+
+
+@pytest.fixture(scope="module")
+def result(model):
+    return _sweep_kernel.seed_kernel(model, spring_moments(model, np.linspace(0.0, 1000.0, 41)))
+
+
+def test_state_is_the_inverse_dynamics_at_the_kernels_forces(model, result):
+    fibers = _sweep_kernel.fiber_pass(model)
+    with np.errstate(all="ignore"):
+        ref = fibers.state(result["force"])
+    for name in FIELDS:
+        np.testing.assert_array_equal(getattr(result["state"], name), getattr(ref, name), err_msg=name)
+    a = ref.activation
+    in_bounds = np.all((a >= -_sweep_kernel.ACTIVATION_TOLERANCE) & (a <= 1.0 + _sweep_kernel.ACTIVATION_TOLERANCE),
+                       axis=-2)
+    np.testing.assert_array_equal(result["feasible"],
+                                  in_bounds & (np.abs(result["shortfall"]) <= _sweep_kernel.BALANCE_TOLERANCE))
+    # the spring moves most forces at the samples where it acts, none at J = 0
+    assert np.array_equal(result["force"][0], model.base_force)
+    assert np.mean(result["force"][1:] != model.base_force) > 0.2
+
+
+def test_template_is_the_state_at_the_calibration_forces(model):
+    fibers = _sweep_kernel.fiber_pass(model)
+    template = _sweep_kernel.seed_rule(model).template
+    with np.errstate(all="ignore"):
+        ref = fibers.state(model.base_force[None])
+    for row, name in enumerate(FIELDS):
+        np.testing.assert_array_equal(template.state[row], getattr(ref, name)[0], err_msg=name)
+    cos_a, fl, fpe, fv = (template.state[r] for r in (7, 8, 9, 10))
+    np.testing.assert_array_equal(fibers.passive(model.base_force), cos_a * fibers.fmax[:, None] * fpe)
+    scale = cos_a * fibers.fmax[:, None]
+    denom = fl * fv
+    denom = np.where(np.abs(denom) < ACTIVE_MULTIPLIER_FLOOR, ACTIVE_MULTIPLIER_FLOOR, denom)
+    np.testing.assert_array_equal(template.high, scale * fpe + scale * denom)
+
+
+def _instances(rng, k, n):
+    """Random rule inputs (2 flexors, 2 extensors): baseline inside its range, spring moments ≥ 0."""
+    base = np.empty((4, n))
+    base[:2] = rng.uniform(5.0, 40.0, (2, n))
+    base[2:] = -rng.uniform(5.0, 40.0, (2, n))
+    low = np.empty((4, n))
+    low[:2] = base[:2] - rng.uniform(0.5, 5.0, (2, n))
+    low[2:] = base[2:] + rng.uniform(0.5, 5.0, (2, n))
+    high = np.empty((k, 4, n))
+    high[:, :2] = base[:2] + rng.uniform(1.0, 60.0, (k, 2, n))
+    high[:, 2:] = base[2:] - rng.uniform(1.0, 60.0, (k, 2, n))
+    m_j = rng.uniform(0.0, 150.0, (k, n)) * (rng.random((k, n)) < 0.8)
+    return base, low, high, m_j
+
+
+def _rule(rows, dirty, m_j, base, low, high, moment, shortfall, branch, cert, given):
+    none = np.empty((0, 0, 0))
+    _sweep_jit.seed_pass(rows, dirty, m_j, base, low, np.ones_like(base), high, np.array([0, 1]), np.array([2, 3]),
+                         UNMET, moment, shortfall, branch, np.empty((0, 0)), np.empty((0, 0)), base,
+                         np.ones(4), none, False, np.zeros(m_j.shape[0]), np.zeros(m_j.shape[0], dtype=np.int64),
+                         np.empty((4, 0), dtype=np.int32), np.empty(0), 0, cert, given)
+
+
+@pytest.mark.parametrize("scale", [1e-9, 1e-3, 0.3, 3.0])
+def test_rule_certificate_never_skips_a_changed_result(scale):
+    rng = np.random.default_rng(7)
+    k, n = 40, 200
+    base, low, high, m_j = _instances(rng, k, n)
+    rows = np.arange(k)
+    moment, shortfall, branch = np.empty((k, 4, n)), np.empty((k, n)), np.empty((k, n), dtype=np.int8)
+    cert, given = np.zeros((k, n), dtype=np.bool_), np.empty((k, 4, n))
+    _rule(rows, np.ones((k, n), dtype=np.bool_), m_j, base, low, high, moment, shortfall, branch, cert, given)
+    assert 0.1 < cert.mean() < 0.95  # both kinds of sample are exercised
+    # move the a = 1 moments (the extensors' towards and beyond their caps too) and re-run with
+    # the certificates, against a fresh evaluation without them
+    moved = high * (1.0 + scale * rng.uniform(-1.0, 1.0, high.shape))
+    _rule(rows, np.ones((k, n), dtype=np.bool_), m_j, base, low, moved, moment, shortfall, branch, cert, given)
+    fresh = np.empty_like(moment), np.empty_like(shortfall), np.empty_like(branch)
+    _rule(rows, np.ones((k, n), dtype=np.bool_), m_j, base, low, moved, *fresh, np.empty((0, 0), dtype=np.bool_),
+          np.empty((0, 0, 0)))
+    for got, want in zip((moment, shortfall, branch), fresh):
+        np.testing.assert_array_equal(got, want)
+
+
+def test_seed_rows_is_the_rule():
+    rng = np.random.default_rng(3)
+    base, low, high, m_j = _instances(rng, 1, 500)
+    new, shortfall, _, _, branch = _sweep_jit.seed_rows(base, m_j[0], low, high[0], np.array([0, 1]),
+                                                        np.array([2, 3]), UNMET)
+    moment, sf, br = np.empty((1, 4, 500)), np.empty((1, 500)), np.empty((1, 500), dtype=np.int8)
+    _rule(np.zeros(1, dtype=np.int64), np.ones((1, 500), dtype=np.bool_), m_j, base, low, high, moment, sf, br,
+          np.empty((0, 0), dtype=np.bool_), np.empty((0, 0, 0)))
+    np.testing.assert_array_equal(new, moment[0])
+    np.testing.assert_array_equal(shortfall, sf[0])
+    np.testing.assert_array_equal(branch, br[0])
+
+
+def test_blocks_do_not_change_the_answers(model, result, monkeypatch):
+    m_j = spring_moments(model, np.linspace(0.0, 1000.0, 41))
+    monkeypatch.setattr(_sweep_kernel, "SEED_BLOCK_CELLS", model.base_force.size)  # one row per block
+    rowwise = _sweep_kernel.seed_kernel(model, m_j)
+    assert rowwise["iterations"] == result["iterations"]
+    for key in ("moment", "force", "feasible", "converged", "shortfall", "residual", "branch"):
+        np.testing.assert_array_equal(rowwise[key], result[key], err_msg=key)
+    for name in FIELDS:
+        np.testing.assert_array_equal(getattr(rowwise["state"], name), getattr(result["state"], name), err_msg=name)
