@@ -1,16 +1,20 @@
 """The seed iteration's state of the stiffness sweep (issue 13): the bounded rule, the forces, and
 the fiber state evaluated only where the forces moved, for ``_sweep_kernel.seed_kernel``.
 
-:class:`SeedTemplate` is what does not depend on the stiffness (once per model): the calibration's
-fiber state at its own forces, cell by cell (the template every other cell's state starts
-from), its a = 1 force, and the rule's result at a sample where the spring is slack.
-:class:`SeedState` is one call's iteration over (K, M, N): :meth:`SeedState.rule` (the bounded
-rule at the samples whose bounds changed, the forces, each row's force change),
-:meth:`SeedState.update` (the fiber state of the moved cells, the fiber velocity within their
-fd4 stencil, the a = 1 force and the activation bounds) and :meth:`SeedState.finish` (the
-reported fiber state). The compiled stages are :mod:`exotendon._seed_jit`'s; the curves are
-evaluated between them in blocks of :data:`BLOCK_CELLS` on compact buffers, as in
-:mod:`exotendon._fiber_jit`, whose passes give the same bits (tests/unit/test_seed_kernel.py).
+:class:`SeedRule` holds what does not depend on the stiffness (once per model): the rule's
+inputs, the calibration's fiber state at its own forces cell by cell (:class:`SeedTemplate`,
+the state every other cell starts from, with its a = 1 force) and the rule's result at the
+samples where the spring is slack. :class:`SeedState` is the iteration of one block of stiffness
+rows (rows are independent; the kernel runs each block to its end): :meth:`SeedState.rule` (the
+bounded rule at the samples whose bounds changed, with the new forces, each row's force change
+and the list of moved cells), :meth:`SeedState.evaluate` (the fiber state of the moved cells,
+the fiber velocity within their fd4 stencil, the a = 1 force and the activation bounds there)
+and :meth:`SeedState.finish` (the reported fiber state). The results go into
+:class:`SeedOutputs` (views of the block's rows); the per-cell scratch is one
+:class:`SeedWorkspace`, reused by the blocks. The compiled stages are :mod:`exotendon._seed_jit`'s
+and :func:`exotendon._sweep_jit.seed_pass`; the curves are evaluated between them in blocks of
+:data:`BLOCK_CELLS` on compact buffers, as in :mod:`exotendon._fiber_jit`, whose passes give the
+same bits (tests/unit/test_seed_kernel.py).
 
 Examples
 --------
@@ -304,8 +308,8 @@ class SeedState:
         f, o, t, idx = self.fibers, self.out, self.template.state, self.lists
         self.feasible = self.outputs.feasible
         _jit.finish_cells(self.force, shortfall, self.flags, self.cos, self.fl, self.fpe, t, f.fmax, f.vmax, f.vmt,
-                          balance_tolerance, self.tolerance, o.activation, o.tendon_length, o.fiber_length,
-                          o.fiber_velocity, o.fiber_power, o.mtu_power, o.metabolic_power, self.feasible)
+                          balance_tolerance, self.tolerance, o.activation, o.fiber_power, o.mtu_power,
+                          o.metabolic_power, self.feasible)
         ever, count = idx["ever"], self.n_ever
         vnorm = idx["vnorm"]
         _jit.metabolic_list(ever, count, o.fiber_velocity.reshape(-1), f.vmax, vnorm)

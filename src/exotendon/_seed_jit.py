@@ -267,12 +267,11 @@ T_ACTIVATION, T_TENDON, T_FIBER, T_VELOCITY, T_FIBER_POWER, T_MTU_POWER, T_METAB
 
 @njit(**_J)
 def finish_cells(force, shortfall, flags, cos_all, fl_all, fpe_all, template, fmax, vmax, vmt, balance_tolerance,
-                 activation_tolerance, activation, tendon_length, fiber_length, fiber_velocity, fiber_power,
-                 mtu_power, metabolic, feasible):
-    """The reported fiber state of every cell (K, M, N) but the activation and powers of those
-    with their own fiber velocity (:func:`finish_velocity_cells`): the ``template``'s (12, M, N)
-    where nothing moved, else computed at the cell's force and own length state (every cell's
-    L_T, L_M and V_M are in ``tendon_length``, ``fiber_length``, ``fiber_velocity`` already); and
+                 activation_tolerance, activation, fiber_power, mtu_power, metabolic, feasible):
+    """The activation and powers of every cell (K, M, N) but those with their own fiber velocity
+    (:func:`finish_velocity_cells`): the ``template``'s (12, M, N) where nothing moved, else
+    computed at the cell's force and own length state (every cell's L_T, L_M and V_M are in the
+    state's arrays already: the calibration's, or the cell's own where it moved); and
     ``feasible`` (K, N) = |shortfall| ≤ ``balance_tolerance`` and those activations in [0, 1] to
     ``activation_tolerance``."""
     k, m, n = force.shape
