@@ -70,8 +70,8 @@ SEED_FLOOR_BISECTIONS = 48
 #: Seed mode: a stiffness row has converged when no force changes by more than this [N].
 SEED_FORCE_TOLERANCE = 1e-2
 #: Seed mode: cells (stiffness × muscle × sample) per block of stiffness rows iterated together
-#: (their scratch, 113 B a cell, stays in cache; the values do not depend on it).
-SEED_BLOCK_CELLS = 2 ** 17
+#: (their scratch, 122 B a cell: 8 MB, is reused by every block; the values do not depend on it).
+SEED_BLOCK_CELLS = 2 ** 16
 
 
 
