@@ -36,6 +36,9 @@ Examples
 
 from __future__ import annotations
 
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, fields
 import numpy as np
 
@@ -43,7 +46,8 @@ from . import _seed_jit as _jit
 from ._fiber_jit import FiberPass, FiberState
 from ._sweep_jit import seed_pass
 
-__all__ = ["BLOCK_CELLS", "SeedTemplate", "SeedRule", "seed_rule", "SeedOutputs", "SeedWorkspace", "SeedState"]
+__all__ = ["BLOCK_CELLS", "SeedTemplate", "SeedRule", "seed_rule", "SeedOutputs", "SeedWorkspace", "WorkspaceSlot",
+           "SeedState"]
 
 #: Cells per block of the curve evaluations (2¹⁵: the block buffers stay in the 2nd-level cache).
 BLOCK_CELLS = 2 ** 15
@@ -209,6 +213,35 @@ class SeedWorkspace:
         self.iteration = 0
         block = min(BLOCK_CELLS, cells)
         self.buffers = dict(zip(("b", "lnorm", "fl", "fpe", "fv"), np.empty((5, block))))  # the curves' blocks
+
+
+class WorkspaceSlot:
+    """A model's reusable :class:`SeedWorkspace`, lent to one kernel call at a time
+    (:meth:`workspace`); pickles empty (the scratch is rebuilt on use)."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._kept: SeedWorkspace | None = None
+
+    @contextmanager
+    def workspace(self, cells: int) -> Iterator[SeedWorkspace]:
+        """The kept workspace (grown to ``cells`` cells if smaller), or a private one while another
+        call holds it."""
+        if not self._lock.acquire(blocking=False):
+            yield SeedWorkspace(cells)
+            return
+        try:
+            if self._kept is None or self._kept.cells < cells:
+                self._kept = SeedWorkspace(cells)
+            yield self._kept
+        finally:
+            self._lock.release()
+
+    def __getstate__(self) -> dict:
+        return {}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__()
 
 
 class SeedState:

@@ -380,9 +380,11 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     # blocks of stiffness rows (independent), each iterated to its end: the block's scratch stays
     # in cache and is reused (faulted in once)
     block = max(1, min(k, SEED_BLOCK_CELLS // (m * n)))
-    workspace = _seed.SeedWorkspace(block * m * n)
     iterations = 0
-    with np.errstate(all="ignore"):
+    # the model keeps one scratch for its calls (8 MB at most), so a call does not fault in a fresh
+    # one; a call while another holds it gets its own
+    slot = model.cache.setdefault("seed_workspace", _seed.WorkspaceSlot())
+    with slot.workspace(block * m * n) as workspace, np.errstate(all="ignore"):
         for r0 in range(0, k, block):
             part = out.rows(r0, min(k, r0 + block))
             iterations = max(iterations, _seed_block(model, seed, fibers, m_j[r0:r0 + block], part, workspace))

@@ -150,3 +150,14 @@ def test_blocks_do_not_change_the_answers(model, result, monkeypatch):
         np.testing.assert_array_equal(rowwise[key], result[key], err_msg=key)
     for name in FIELDS:
         np.testing.assert_array_equal(getattr(rowwise["state"], name), getattr(result["state"], name), err_msg=name)
+
+
+def test_reused_scratch_gives_the_same_answers(model, result):
+    """The model lends one scratch to its kernel calls (stamps, flags and lists of earlier calls in
+    it): a smaller call in between and the same call again change nothing."""
+    _sweep_kernel.seed_kernel(model, spring_moments(model, [0.0, 250.0, 900.0]))
+    again = _sweep_kernel.seed_kernel(model, spring_moments(model, np.linspace(0.0, 1000.0, 41)))
+    for key in ("moment", "force", "feasible", "shortfall", "residual", "branch"):
+        np.testing.assert_array_equal(again[key], result[key], err_msg=key)
+    for name in FIELDS:
+        np.testing.assert_array_equal(getattr(again["state"], name), getattr(result["state"], name), err_msg=name)
