@@ -5,6 +5,9 @@ calibration's (every other cell keeps the J-independent template), re-runs the b
 where its a = 1 bounds changed (and skips a sample whose result provably does not depend on them),
 and works through the stiffness rows in blocks. None of that may change a bit:
 
+* the kernel is the seed iteration written out densely in NumPy (the rule at every sample of
+  every row still iterating, the a = 1 force of every cell), for both tendons, both pennation
+  models and both curve sets;
 * the reported fiber state is the compiled inverse dynamics (``FiberPass.state``, itself
   tests/unit/test_fiber_jit.py's reference) at the kernel's own forces, ``array_equal``;
 * the template is ``FiberPass.state`` at the calibration's forces, and its a = 1 force the
@@ -161,3 +164,91 @@ def test_reused_scratch_gives_the_same_answers(model, result):
         np.testing.assert_array_equal(again[key], result[key], err_msg=key)
     for name in FIELDS:
         np.testing.assert_array_equal(getattr(again["state"], name), getattr(result["state"], name), err_msg=name)
+
+
+def reference_range(fibers, force):
+    """F(a = 1) and the activation of ``force`` (K, M, N) at its own fiber state, in NumPy (the
+    relation tests/unit/test_fiber_jit.py checks the compiled passes against)."""
+    from exotendon.muscle import MIN_FIBER_PROJECTION
+    from exotendon.numerics import periodic_derivative
+
+    c = fibers.curves.curves
+    fmax, l0, ls, h = (x[:, None] for x in (fibers.fmax, fibers.l0, fibers.ls, fibers.height))
+    if fibers.compliant:
+        lt = ls * (1.0 + c.tendon_force_length_inverse(np.maximum(force / fmax, 0.0)) / fibers.strain_scale[:, None])
+    else:
+        lt = ls
+    x = np.maximum(fibers.lmt - lt, MIN_FIBER_PROJECTION * l0)
+    lm = np.hypot(x, h)
+    cos_a = x / lm
+    vm = periodic_derivative(lm, fibers.step * fibers.lmt.shape[1]) if fibers.compliant else cos_a * fibers.vmt
+    denom = c.active_force_length(lm / l0) * c.force_velocity(-vm / fibers.vmax[:, None])
+    denom = np.where(np.abs(denom) < ACTIVE_MULTIPLIER_FLOOR, ACTIVE_MULTIPLIER_FLOOR, denom)
+    passive = cos_a * fmax * c.passive_force_length(lm / l0)
+    active = cos_a * fmax * denom
+    return passive + active, (force - passive) / active
+
+
+def dense_seed_iteration(model, m_j):
+    """The seed iteration of _sweep_kernel.seed_kernel written out densely in NumPy: the rule
+    (seed_rows) at every sample of every row still iterating, the a = 1 force of every cell."""
+    k, n = m_j.shape
+    m = model.base_force.shape[0]
+    fibers = _sweep_kernel.fiber_pass(model)
+    seed = _sweep_kernel.seed_rule(model)
+    force = np.broadcast_to(model.base_force, (k, m, n)).copy()
+    moment = np.broadcast_to(model.base_moment, (k, m, n)).copy()
+    shortfall, branch, change = np.zeros((k, n)), np.zeros((k, n), dtype=np.int8), np.zeros(k)
+    high = np.broadcast_to(seed.template.high, (k, m, n)).copy()
+    rows = np.flatnonzero(np.any(m_j != 0.0, axis=-1))
+    iterations = 0
+    with np.errstate(all="ignore"):
+        for iterations in range(1, _sweep_kernel.SEED_MAX_ITERATIONS + 1):
+            if rows.size == 0:
+                break
+            tile = lambda x: np.moveaxis(np.broadcast_to(x, (rows.size, m, n)), 1, 0).reshape(m, -1)  # noqa: E731
+            new, sf, _, _, br = _sweep_jit.seed_rows(tile(model.base_moment), m_j[rows].reshape(-1),
+                                                     tile(seed.low_moment), tile(model.arm_hip * high[rows]),
+                                                     seed.fi, seed.ei, UNMET)
+            new = np.moveaxis(new.reshape(m, rows.size, n), 0, 1)
+            moment[rows], shortfall[rows], branch[rows] = new, sf.reshape(rows.size, n), br.reshape(rows.size, n)
+            f_new = model.base_force + (new - model.base_moment) / model.arm_hip
+            change[rows] = np.max(np.abs(f_new - force[rows]), axis=(-2, -1))
+            force[rows] = f_new
+            hi, a = reference_range(fibers, force[rows])
+            old = high[rows]
+            plain = iterations <= _sweep_kernel.SEED_PLAIN_ITERATIONS
+            high[rows] = np.where(plain | (hi < old) | np.isnan(hi), hi, old)
+            violation = np.max(np.where(np.isnan(a), a, np.maximum(-a, a - 1.0)), axis=(-2, -1))
+            done = (change[rows] <= _sweep_kernel.SEED_FORCE_TOLERANCE) & (violation <= _sweep_kernel.ACTIVATION_TOLERANCE)
+            rows = rows[~done]
+            if rows.size == 0:
+                break
+    return {"force": force, "moment": moment, "shortfall": shortfall, "branch": branch, "residual": change,
+            "iterations": iterations}
+
+
+VARIANTS = [("compliant", "none", "luo2022"), ("rigid", "none", "luo2022"),
+            ("compliant", "constant_thickness", "luo2022"), ("compliant", "none", "degroote2016")]
+
+
+@pytest.mark.parametrize("tendon, pennation, curves", VARIANTS)
+def test_kernel_is_the_dense_iteration_bit_for_bit(model, tendon, pennation, curves):
+    """Evaluating only what moved (and the rule's certificate, the blocks) is exact: the kernel's
+    forces, moments, shortfall, branches, residuals and iteration count are the dense iteration's,
+    and its fiber state is the inverse dynamics at those forces; for both tendons, both pennation
+    models and both curve sets."""
+    from exotendon.curves import get_curve_set
+
+    variant = dataclasses.replace(model, tendon=tendon, pennation=pennation, curves=get_curve_set(curves),
+                                  cache={})
+    m_j = spring_moments(variant, [0.0, 10.0, 60.0, 200.0, 450.0, 1000.0])
+    got = _sweep_kernel.seed_kernel(variant, m_j)
+    want = dense_seed_iteration(variant, m_j)
+    assert got["iterations"] == want["iterations"]
+    for key in ("force", "moment", "shortfall", "branch", "residual"):
+        np.testing.assert_array_equal(got[key], want[key], err_msg=key)
+    with np.errstate(all="ignore"):
+        ref = _sweep_kernel.fiber_pass(variant).state(got["force"])
+    for name in FIELDS:
+        np.testing.assert_array_equal(getattr(got["state"], name), getattr(ref, name), err_msg=name)
