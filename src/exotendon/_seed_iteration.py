@@ -110,7 +110,8 @@ def _moved_list(cells: np.ndarray, m: int, n: int, force: np.ndarray, fmax: np.n
 class SeedRule:
     """The J-independent inputs of the seed rule (one model): the calibration's forces
     ``base_force`` [N] and hip moments ``base_moment`` [N·m], the hip moment arms ``arm`` [m], the
-    a = 0 moments ``low_moment`` [N·m] (all (M, N)), the flexor and extensor indices ``fi``,
+    a = 0 moments ``low_moment`` [N·m] (all (M, N)), the muscles' ``fmax`` [N] (M,) (a writable
+    copy, as every array the compiled rule gets: one signature), the flexor and extensor indices ``fi``,
     ``ei``, the rule's round-off threshold ``unmet``, the fiber state ``template`` and the rule's
     result where the spring is slack at that state, ``slack`` = (moments, forces (M, N),
     shortfall, branch, force change from ``base_force``, number of NaN forces (N,), force moved
@@ -120,6 +121,7 @@ class SeedRule:
     base_moment: np.ndarray
     arm: np.ndarray
     low_moment: np.ndarray
+    fmax: np.ndarray
     fi: np.ndarray
     ei: np.ndarray
     unmet: float
@@ -132,8 +134,8 @@ def seed_rule(fibers: FiberPass, base_force: np.ndarray, base_moment: np.ndarray
     """The :class:`SeedRule` of a model: forces ``base_force``, moments ``base_moment``, arms
     ``arm``, a = 0 forces ``floor`` (M, N), ``flexor_mask`` (M,), ``unmet`` and the activation
     ``tolerance``."""
-    c = lambda x: np.ascontiguousarray(x, dtype=float)  # noqa: E731
-    base_force, base_moment, arm = c(base_force), c(base_moment), c(arm)
+    c = lambda x: np.array(x, dtype=float, order="C")  # noqa: E731  (writable copies)
+    base_force, base_moment, arm, fmax = c(base_force), c(base_moment), c(arm), c(fibers.fmax)
     m, n = base_force.shape
     template = SeedTemplate.at(fibers, base_force, tolerance)
     low = c(arm * floor)
@@ -150,13 +152,13 @@ def seed_rule(fibers: FiberPass, base_force: np.ndarray, base_moment: np.ndarray
         dirty[0, s] = True
         row_change, row_nans = np.zeros(1), np.zeros(1, dtype=np.int64)
         seed_pass(one, dirty, np.zeros((1, n)), base_moment, low, arm, template.high[None], fi, ei, float(unmet),
-                  moment, shortfall, branch, empty, empty, base_force, fibers.fmax, force, True, row_change, row_nans,
+                  moment, shortfall, branch, empty, empty, base_force, fmax, force, True, row_change, row_nans,
                   np.empty((4, m), dtype=np.int32), np.empty(m), 0, np.empty((0, 0), dtype=np.bool_),
                   np.empty((0, 0, 0)))
         change[s], nans[s] = row_change[0], row_nans[0]
     moved = ~(force[0] == base_force)
     slack = (moment[0], force[0], shortfall[0], branch[0], change, nans, moved)
-    return SeedRule(base_force=base_force, base_moment=base_moment, arm=arm, low_moment=low, fi=fi, ei=ei,
+    return SeedRule(base_force=base_force, base_moment=base_moment, arm=arm, low_moment=low, fmax=fmax, fi=fi, ei=ei,
                     unmet=float(unmet), template=template, slack=slack)
 
 
@@ -290,14 +292,14 @@ class SeedState:
         idx = self.lists
         moved = 0
         if first:
-            moved = _jit.slack_fill(rows, m_j, self.dirty, model.slack, self.fibers.fmax, self.moment, self.force,
+            moved = _jit.slack_fill(rows, m_j, self.dirty, model.slack, model.fmax, self.moment, self.force,
                                     self.shortfall, self.branch, self.change, self.nans, idx["moved"], idx["values"])
         else:
             self.change[rows] = 0.0
         empty = np.empty((0, 0))
         self.moved = seed_pass(rows, self.dirty, m_j, model.base_moment, model.low_moment, model.arm, self.high,
                                model.fi, model.ei, model.unmet, self.moment, self.shortfall, self.branch, empty, empty,
-                               model.base_force, self.fibers.fmax, self.force, first, self.change, self.nans,
+                               model.base_force, model.fmax, self.force, first, self.change, self.nans,
                                idx["moved"], idx["values"], moved, self.cert, self.given)
 
     def evaluate(self, rows: np.ndarray, plain: bool) -> np.ndarray:
@@ -322,7 +324,7 @@ class SeedState:
         count, self.n_ever = _jit.velocity_cells(
             idx["moved"], moved, self.ws.iteration, self.stamp, self.flags, f.compliant, lm_all, t[_jit.T_FIBER],
             self.cos, t[_jit.T_COS], f.vmt, f.vmax, f.fd4, f.step, self.out.fiber_velocity.reshape(-1), idx["ever"],
-            self.n_ever, idx["velocity"], idx["vnorm"])
+            self.n_ever, idx["velocity"], idx["vnorm"], np.empty((2, f.lmt.shape[0]), dtype=np.int64))
         flat_force, flat_high = self.force.reshape(-1), self.high.reshape(-1)
         for c0 in range(0, count, BLOCK_CELLS):
             c1 = min(c0 + BLOCK_CELLS, count)

@@ -138,7 +138,7 @@ def store_length_curves(cells, c0, c1, fl_b, fpe_b, fl_all, fpe_all):
 
 @njit(**_J)
 def velocity_cells(moved_list, moved, iteration, stamp, flags, compliant, lm_all, lm0, cos_all, cos0, vmt, vmax, fd4,
-                   step, vm_all, ever_list, n_ever, velocity_list, vnorm):
+                   step, vm_all, ever_list, n_ever, velocity_list, vnorm, cover):
     """The cells whose fiber velocity can have changed: within the fd4 stencil s − 2 … s + 2 of a
     moved cell (rigid tendon: the cell itself), once each (``stamp`` = ``iteration``). Their
     fiber velocity (periodic fd4 derivative of L_M, ``lm_all`` (every cell's); rigid: cos α V_MT) into
@@ -151,13 +151,13 @@ def velocity_cells(moved_list, moved, iteration, stamp, flags, compliant, lm_all
 
     The moved cells of a row come mostly in runs of consecutive samples, whose stencils overlap:
     each muscle keeps the interval of (unwrapped) samples s − 2 … s + 2 of its row already
-    stamped, and only the rest of a stencil is looked up (the stamps still decide)."""
+    stamped (``cover`` (2, M) int64 scratch), and only the rest of a stencil is looked up (the stamps
+    still decide)."""
     m, n = lm0.shape
     a0, a1, a2, a3 = fd4[0], fd4[1], fd4[2], fd4[3]
     reach = 2 if compliant else 0
     count = 0
-    lo_cov = np.zeros(m, dtype=np.int64)  # per muscle: samples lo_cov ... hi_cov of the row are stamped
-    hi_cov = np.full(m, -1 - 2 * reach - 2, dtype=np.int64)
+    lo_cov, hi_cov = cover[0], cover[1]  # per muscle: samples lo_cov ... hi_cov of the row are stamped
     row = -1
     for c in range(moved):
         cell, i, s, r = moved_list[0, c], moved_list[1, c], moved_list[2, c], moved_list[3, c]

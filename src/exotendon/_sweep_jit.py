@@ -364,7 +364,7 @@ def seed_rows(base: np.ndarray, m_j: np.ndarray, low: np.ndarray, high: np.ndarr
     ([5.0, 2.0, -20.0, -30.0], [-27.0], [33.0], [30.0], [1])
     """
     n_m, s = base.shape
-    c = lambda x: np.ascontiguousarray(x, dtype=float)  # noqa: E731
+    c = lambda x: np.array(x, dtype=float, order="C")  # noqa: E731  (writable copies: one compiled signature)
     new = np.empty((1, n_m, s))
     out = np.empty((3, 1, s))
     branch = np.empty((1, s), dtype=np.int8)
