@@ -179,10 +179,11 @@ class SeedOutputs:
     @classmethod
     def empty(cls, shape: tuple[int, int, int]) -> SeedOutputs:
         """Uninitialized outputs of ``shape`` (K, M, N), in two allocations (above 4 MiB NumPy asks
-        for huge pages: seven or nine separate 3 MB arrays cost more in 4 kB page faults)."""
+        for huge pages: nine separate 3 MB arrays cost more in 4 kB page faults), the fiber state and
+        the forces and moments, which their users may keep apart."""
         k, _, n = shape
-        real = np.empty((9,) + shape)
-        return cls(force=real[7], moment=real[8], state=FiberState(*real[:7]), shortfall=np.zeros((k, n)),
+        state, real = np.empty((7,) + shape), np.empty((2,) + shape)  # the state and the forces can be freed apart
+        return cls(force=real[0], moment=real[1], state=FiberState(*state), shortfall=np.zeros((k, n)),
                    branch=np.zeros((k, n), dtype=np.int8), feasible=np.empty((k, n), dtype=np.bool_),
                    change=np.zeros(k))
 
