@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 from .muscle import ACTIVE_MULTIPLIER_FLOOR, MIN_FIBER_PROJECTION
@@ -303,8 +302,8 @@ def finish_cells(force, shortfall, flags, cos_all, fl_all, fpe_all, template, fm
 
 @njit(**_J)
 def finish_velocity_cells(ever_list, count, fme_b, force, flags, cos_all, fl_all, fpe_all, fv_all, template, fmax,
-                          vmax, vmt, activation_tolerance, activation, fiber_velocity, fiber_power, mtu_power, metabolic,
-                          feasible):
+                          vmax, vmt, activation_tolerance, activation, fiber_velocity, fiber_power, mtu_power,
+                          metabolic, feasible):
     """:func:`finish_cells` for the first ``count`` cells of ``ever_list`` (those with their own
     fiber velocity, in ``fiber_velocity``, f_V in ``fv_all``), f_ME in ``fme_b``."""
     lo, hi = -activation_tolerance, 1.0 + activation_tolerance

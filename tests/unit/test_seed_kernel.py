@@ -220,7 +220,8 @@ def dense_seed_iteration(model, m_j):
             plain = iterations <= _sweep_kernel.SEED_PLAIN_ITERATIONS
             high[rows] = np.where(plain | (hi < old) | np.isnan(hi), hi, old)
             violation = np.max(np.where(np.isnan(a), a, np.maximum(-a, a - 1.0)), axis=(-2, -1))
-            done = (change[rows] <= _sweep_kernel.SEED_FORCE_TOLERANCE) & (violation <= _sweep_kernel.ACTIVATION_TOLERANCE)
+            done = ((change[rows] <= _sweep_kernel.SEED_FORCE_TOLERANCE)
+                    & (violation <= _sweep_kernel.ACTIVATION_TOLERANCE))
             rows = rows[~done]
             if rows.size == 0:
                 break
