@@ -253,3 +253,29 @@ def test_kernel_is_the_dense_iteration_bit_for_bit(model, tendon, pennation, cur
         ref = _sweep_kernel.fiber_pass(variant).state(got["force"])
     for name in FIELDS:
         np.testing.assert_array_equal(getattr(got["state"], name), getattr(ref, name), err_msg=name)
+
+
+def test_kernel_is_the_dense_iteration_with_seven_muscles(model):
+    """Nothing assumes four muscles or two per group: three flexors and four extensors (copies of
+    the calibrated ones, with their forces scaled) give the dense iteration's answers bit for bit."""
+    idx = [0, 1, 2, 3, 0, 3, 2]
+    arr, roles = model.arrays, model.roles
+
+    def pick(x):
+        return np.asarray(x)[idx] if np.ndim(x) == 1 and np.size(x) == 4 else x
+
+    arrays = dataclasses.replace(arr, **{f.name: pick(getattr(arr, f.name)) for f in dataclasses.fields(arr)})
+    roles = dataclasses.replace(roles, names=tuple(f"{roles.names[i]}{j}" for j, i in enumerate(idx)),
+                                hip_action=tuple(roles.hip_action[i] for i in idx),
+                                crosses_knee=roles.crosses_knee[idx])
+    scale = np.array([1.0, 1.0, 1.0, 1.0, 0.7, 0.5, 1.3])[:, None]
+    force = model.base_force[idx] * scale
+    seven = dataclasses.replace(model, arrays=arrays, roles=roles, arm_hip=model.arm_hip[idx],
+                                arm_knee=model.arm_knee[idx], lmt=model.lmt[idx], vmt=model.vmt[idx],
+                                base_force=force, base_moment=model.arm_hip[idx] * force, cache={})
+    assert seven.roles.flexor_mask.sum() == 3
+    m_j = spring_moments(seven, [0.0, 10.0, 60.0, 200.0, 450.0, 1000.0])
+    got, want = _sweep_kernel.seed_kernel(seven, m_j), dense_seed_iteration(seven, m_j)
+    assert got["iterations"] == want["iterations"]
+    for key in ("force", "moment", "shortfall", "branch", "residual"):
+        np.testing.assert_array_equal(got[key], want[key], err_msg=key)
