@@ -1,0 +1,361 @@
+"""The seed iteration's state of the stiffness sweep (issue 13): the bounded rule, the forces, and
+the fiber state evaluated only where the forces moved, for ``_sweep_kernel.seed_kernel``.
+
+:class:`SeedRule` holds what does not depend on the stiffness (once per model): the rule's
+inputs, the calibration's fiber state at its own forces cell by cell (:class:`SeedTemplate`,
+the state every other cell starts from, with its a = 1 force) and the rule's result at the
+samples where the spring is slack. :class:`SeedState` is the iteration of one block of stiffness
+rows (rows are independent; the kernel runs each block to its end): :meth:`SeedState.rule` (the
+bounded rule at the samples whose bounds changed, with the new forces, each row's force change
+and the list of moved cells), :meth:`SeedState.evaluate` (the fiber state of the moved cells,
+the fiber velocity within their fd4 stencil, the a = 1 force and the activation bounds there)
+and :meth:`SeedState.finish` (the reported fiber state). The results go into
+:class:`SeedOutputs` (views of the block's rows); the per-cell scratch is one
+:class:`SeedWorkspace`, reused by the blocks. The compiled stages are :mod:`exotendon._seed_jit`'s
+and :func:`exotendon._sweep_jit.seed_pass`; the curves are evaluated between them in blocks of
+:data:`BLOCK_CELLS` on compact buffers, as in :mod:`exotendon._fiber_jit`, whose passes give the
+same bits (tests/unit/test_seed_kernel.py).
+
+Examples
+--------
+>>> import numpy as np
+>>> from exotendon._fiber_jit import FiberPass
+>>> from exotendon.curves import get_curve_set
+>>> from exotendon.parameters import luo2022_subject
+>>> m = luo2022_subject().arrays()
+>>> t = np.arange(50) / 50
+>>> lmt = (m.tendon_slack_length * 1.02 + m.optimal_fiber_length)[:, None] + 0.01 * np.sin(2 * np.pi * t)
+>>> vmt = 0.01 * 2 * np.pi * np.cos(2 * np.pi * t) / 1.1 + np.zeros((4, 1))
+>>> fibers = FiberPass(lmt, vmt, m, get_curve_set("luo2022"), tendon="compliant", pennation="none", stride_time=1.1)
+>>> force = np.full((4, 50), 400.0)
+>>> template = SeedTemplate.at(fibers, force)
+>>> ref = fibers.state(force[None])
+>>> bool(np.array_equal(template.state[0], ref.activation[0])), template.high.shape
+(True, (4, 50))
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, fields
+import numpy as np
+
+from . import _seed_jit as _jit
+from ._fiber_jit import FiberPass, FiberState
+from ._sweep_jit import seed_pass
+
+__all__ = ["BLOCK_CELLS", "SeedTemplate", "SeedRule", "seed_rule", "SeedOutputs", "SeedWorkspace", "WorkspaceSlot",
+           "SeedState"]
+
+#: Cells per block of the curve evaluations (2¹⁵: the block buffers stay in the 2nd-level cache).
+BLOCK_CELLS = 2 ** 15
+
+
+@dataclass(frozen=True)
+class SeedTemplate:
+    """The J-independent part of the seed iteration at the calibration's forces ``force`` (M, N):
+    ``state`` (12, M, N), rows as :data:`exotendon._seed_jit.T_ACTIVATION` … ``T_FME`` (the
+    reported fields, cos α, f_L, f_PE, f_V, f_ME), ``high`` (M, N) its a = 1 force [N], ``bad``
+    (M, N) its activation outside [0, 1] by more than the tolerance."""
+
+    force: np.ndarray
+    state: np.ndarray
+    high: np.ndarray
+    bad: np.ndarray
+
+    @classmethod
+    def at(cls, fibers: FiberPass, force: np.ndarray, tolerance: float = 1e-6) -> SeedTemplate:
+        """Evaluate every cell of the one-row problem at ``force`` (M, N) [N] with the stages of
+        :class:`SeedState` (no template: every cell is its own)."""
+        m, n = force.shape
+        empty = cls(force=np.ascontiguousarray(force, dtype=float), state=np.zeros((12, m, n)),
+                    high=np.full((m, n), np.nan), bad=np.zeros((m, n), dtype=np.bool_))
+        one = SeedState(fibers, empty, tolerance, SeedOutputs.empty((1, m, n)), SeedWorkspace(m * n))
+        rows = np.zeros(1, dtype=np.int64)
+        with np.errstate(all="ignore"):
+            one.force[0] = empty.force
+            cells = np.arange(m * n, dtype=np.int32)
+            one.moved = _moved_list(cells, m, n, empty.force, fibers.fmax, one.lists)
+            one.evaluate(rows, plain=True)
+            fme = np.empty(m * n)
+            state = one.finish(np.zeros((1, n)), 0.0, fme_out=fme)
+        out = np.empty((12, m, n))
+        for row, x in zip(range(_jit.T_COS), (state.activation, state.tendon_length, state.fiber_length,
+                                             state.fiber_velocity, state.fiber_power, state.mtu_power,
+                                             state.metabolic_power)):
+            out[row] = x[0]
+        for row, x in ((_jit.T_COS, one.cos), (_jit.T_FL, one.fl), (_jit.T_FPE, one.fpe), (_jit.T_FV, one.fv),
+                       (_jit.T_FME, fme)):
+            out[row] = x.reshape(m, n)
+        bad = (one.flags.reshape(m, n) & _jit.BAD) != 0
+        return cls(force=empty.force, state=out, high=one.high[0].copy(), bad=bad)
+
+
+def _moved_list(cells: np.ndarray, m: int, n: int, force: np.ndarray, fmax: np.ndarray,
+                lists: dict[str, np.ndarray]) -> int:
+    """Every cell of a one-row problem as moved (the template's evaluation)."""
+    moved = lists["moved"]
+    moved[0, :cells.size] = cells
+    moved[1, :cells.size] = cells // n
+    moved[2, :cells.size] = cells % n
+    moved[3, :cells.size] = 0
+    x = force.reshape(-1) / np.repeat(fmax, n)
+    lists["values"][:cells.size] = np.where((x > 0.0) | (x != x), x, 0.0)  # _seed_jit's slack: −0 → +0
+    return cells.size
+
+
+@dataclass(frozen=True)
+class SeedRule:
+    """The J-independent inputs of the seed rule (one model): the calibration's forces
+    ``base_force`` [N] and hip moments ``base_moment`` [N·m], the hip moment arms ``arm`` [m], the
+    a = 0 moments ``low_moment`` [N·m] (all (M, N)), the muscles' ``fmax`` [N] (M,) (a writable
+    copy, as every array the compiled rule gets: one signature), the flexor and extensor indices ``fi``,
+    ``ei``, the rule's round-off threshold ``unmet``, the fiber state ``template`` and the rule's
+    result where the spring is slack at that state, ``slack`` = (moments, forces (M, N),
+    shortfall, branch, force change from ``base_force``, number of NaN forces (N,), force moved
+    (M, N))."""
+
+    base_force: np.ndarray
+    base_moment: np.ndarray
+    arm: np.ndarray
+    low_moment: np.ndarray
+    fmax: np.ndarray
+    fi: np.ndarray
+    ei: np.ndarray
+    unmet: float
+    template: SeedTemplate
+    slack: tuple[np.ndarray, ...]
+
+
+def seed_rule(fibers: FiberPass, base_force: np.ndarray, base_moment: np.ndarray, arm: np.ndarray,
+              floor: np.ndarray, flexor_mask: np.ndarray, unmet: float, tolerance: float) -> SeedRule:
+    """The :class:`SeedRule` of a model: forces ``base_force``, moments ``base_moment``, arms
+    ``arm``, a = 0 forces ``floor`` (M, N), ``flexor_mask`` (M,), ``unmet`` and the activation
+    ``tolerance``."""
+    c = lambda x: np.array(x, dtype=float, order="C")  # noqa: E731  (writable copies)
+    base_force, base_moment, arm, fmax = c(base_force), c(base_moment), c(arm), c(fibers.fmax)
+    m, n = base_force.shape
+    template = SeedTemplate.at(fibers, base_force, tolerance)
+    low = c(arm * floor)
+    mask = np.asarray(flexor_mask, dtype=bool)
+    fi, ei = np.flatnonzero(mask).astype(np.int64), np.flatnonzero(~mask).astype(np.int64)
+    moment, shortfall, branch = np.empty((1, m, n)), np.zeros((1, n)), np.zeros((1, n), dtype=np.int8)
+    force, change, nans = np.empty((1, m, n)), np.zeros(n), np.zeros(n, dtype=np.int64)
+    empty = np.empty((0, 0))
+    # the rule at every sample with M_J = 0 at the calibration's state, one sample at a time so
+    # that each sample's force change and NaN count come out separately
+    one = np.zeros(1, dtype=np.int64)
+    for s in range(n):
+        dirty = np.zeros((1, n), dtype=np.bool_)
+        dirty[0, s] = True
+        row_change, row_nans = np.zeros(1), np.zeros(1, dtype=np.int64)
+        seed_pass(one, dirty, np.zeros((1, n)), base_moment, low, arm, template.high[None], fi, ei, float(unmet),
+                  moment, shortfall, branch, empty, empty, base_force, fmax, force, True, row_change, row_nans,
+                  np.empty((4, m), dtype=np.int32), np.empty(m), 0, np.empty((0, 0), dtype=np.bool_),
+                  np.empty((0, 0, 0)))
+        change[s], nans[s] = row_change[0], row_nans[0]
+    moved = ~(force[0] == base_force)
+    slack = (moment[0], force[0], shortfall[0], branch[0], change, nans, moved)
+    return SeedRule(base_force=base_force, base_moment=base_moment, arm=arm, low_moment=low, fmax=fmax, fi=fi, ei=ei,
+                    unmet=float(unmet), template=template, slack=slack)
+
+
+@dataclass(frozen=True)
+class SeedOutputs:
+    """The seed kernel's results over (K, M, N) (or views of a block of rows of them): ``force``
+    [N], ``moment`` [N·m], the fiber ``state`` (K, M, N), ``shortfall`` [N·m], ``branch``,
+    ``feasible`` (K, N) and each row's last force ``change`` [N] (K,)."""
+
+    force: np.ndarray
+    moment: np.ndarray
+    state: FiberState
+    shortfall: np.ndarray
+    branch: np.ndarray
+    feasible: np.ndarray
+    change: np.ndarray
+
+    @classmethod
+    def empty(cls, shape: tuple[int, int, int]) -> SeedOutputs:
+        """Uninitialized outputs of ``shape`` (K, M, N), in two allocations (above 4 MiB NumPy asks
+        for huge pages: nine separate 3 MB arrays cost more in 4 kB page faults), the fiber state and
+        the forces and moments, which their users may keep apart."""
+        k, _, n = shape
+        state, real = np.empty((7,) + shape), np.empty((2,) + shape)  # the state and the forces can be freed apart
+        return cls(force=real[0], moment=real[1], state=FiberState(*state), shortfall=np.zeros((k, n)),
+                   branch=np.zeros((k, n), dtype=np.int8), feasible=np.empty((k, n), dtype=np.bool_),
+                   change=np.zeros(k))
+
+    def rows(self, r0: int, r1: int) -> SeedOutputs:
+        """Views of the rows r0:r1."""
+        return SeedOutputs(force=self.force[r0:r1], moment=self.moment[r0:r1],
+                           state=FiberState(*(getattr(self.state, f.name)[r0:r1] for f in fields(FiberState))),
+                           shortfall=self.shortfall[r0:r1], branch=self.branch[r0:r1],
+                           feasible=self.feasible[r0:r1], change=self.change[r0:r1])
+
+
+class SeedWorkspace:
+    """The per-cell scratch of the seed iteration for up to ``cells`` cells (K·M·N < 2³¹): one
+    allocation, reused by every block of rows of a kernel call (the blocks stay in cache and the
+    scratch is faulted in once)."""
+
+    def __init__(self, cells: int) -> None:
+        raw = np.empty(cells * 122, dtype=np.uint8)  # 8 float64, 14 int32 and 2 uint8 per cell
+        real = raw[:64 * cells].view(np.float64).reshape(8, cells)
+        index = raw[64 * cells:120 * cells].view(np.int32).reshape(14, cells)
+        self.cells = cells
+        self.high, self.cos, self.fl, self.fpe, self.fv, self.values, self.vnorm, self.given = real
+        # cell lists, (4, ·): flat index, muscle, sample, row
+        self.moved, self.velocity, self.ever, self.visited = index[0:4], index[4:8], index[8:12], index[12]
+        self.stamp = index[13]
+        self.stamp.fill(0)
+        self.flags = raw[120 * cells:121 * cells]
+        self.cert = raw[121 * cells:].view(np.bool_)  # the rule's certificates (SeedState)
+        # stamps of a velocity pass; increasing over the blocks, so a block never sees an earlier one's
+        self.iteration = 0
+        block = min(BLOCK_CELLS, cells)
+        self.buffers = dict(zip(("b", "lnorm", "fl", "fpe", "fv"), np.empty((5, block))))  # the curves' blocks
+
+
+class WorkspaceSlot:
+    """A model's reusable :class:`SeedWorkspace`, lent to one kernel call at a time
+    (:meth:`workspace`); pickles empty (the scratch is rebuilt on use)."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._kept: SeedWorkspace | None = None
+
+    @contextmanager
+    def workspace(self, cells: int) -> Iterator[SeedWorkspace]:
+        """The kept workspace (grown to ``cells`` cells if smaller), or a private one while another
+        call holds it."""
+        if not self._lock.acquire(blocking=False):
+            yield SeedWorkspace(cells)
+            return
+        try:
+            if self._kept is None or self._kept.cells < cells:
+                self._kept = SeedWorkspace(cells)
+            yield self._kept
+        finally:
+            self._lock.release()
+
+    def __getstate__(self) -> dict:
+        return {}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__()
+
+
+class SeedState:
+    """One seed iteration over the rows of ``outputs`` (:class:`SeedOutputs`, (K, M, N)) of the model
+    of ``fibers`` (a :class:`~exotendon._fiber_jit.FiberPass`), starting from ``template``, with
+    the scratch ``workspace`` (:class:`SeedWorkspace` of at least K·M·N cells); ``tolerance`` is
+    the activation tolerance of the bounds check."""
+
+    def __init__(self, fibers: FiberPass, template: SeedTemplate, tolerance: float, outputs: SeedOutputs,
+                 workspace: SeedWorkspace) -> None:
+        self.fibers, self.template, self.tolerance = fibers, template, float(tolerance)
+        k, m, n = shape = outputs.force.shape
+        size = k * m * n
+        ws = self.ws = workspace
+        self.outputs, self.out = outputs, outputs.state
+        self.force, self.moment = outputs.force, outputs.moment
+        self.shortfall, self.branch, self.change = outputs.shortfall, outputs.branch, outputs.change
+        self.high = ws.high[:size].reshape(shape)
+        self.high[...] = template.high
+        # every cell's L_T, L_M and V_M start as the calibration's (a moved cell overwrites its own)
+        for field, row in ((self.out.tendon_length, _jit.T_TENDON), (self.out.fiber_length, _jit.T_FIBER),
+                           (self.out.fiber_velocity, _jit.T_VELOCITY)):
+            field[...] = template.state[row]
+        self.cos, self.fl, self.fpe, self.fv = ws.cos[:size], ws.fl[:size], ws.fpe[:size], ws.fv[:size]
+        self.flags = ws.flags[:size]
+        self.flags.fill(0)
+        self.stamp = ws.stamp[:size]
+        self.lists = {"moved": ws.moved[:, :size], "velocity": ws.velocity[:, :size], "ever": ws.ever[:, :size],
+                      "visited": ws.visited[:size], "values": ws.values[:size], "vnorm": ws.vnorm[:size]}
+        self.dirty = np.zeros((k, n), dtype=np.bool_)
+        # samples whose rule result is known not to move with their a = 1 bounds (seed_pass)
+        self.cert = ws.cert[:k * n].reshape(k, n)
+        self.cert.fill(False)
+        self.given = ws.given[:size].reshape(k, m, n)
+        self.nans = np.zeros(k, dtype=np.int64)
+        self.bad_count = np.full(k, int(np.count_nonzero(template.bad)), dtype=np.int64)
+        self.moved = 0
+        self.n_ever = 0
+        self._buffers = ws.buffers
+
+    def rule(self, rows: np.ndarray, m_j: np.ndarray, model: SeedRule, first: bool) -> None:
+        """The bounded rule of ``model`` at the samples of ``rows`` whose a = 1 bounds changed
+        for spring moments ``m_j`` (K, N) (``first``: every sample; where M_J = 0 the rule's
+        result at the calibration's state, ``model.slack``), the new forces, each row's ``change``
+        [N] and the list of the cells whose force moved."""
+        idx = self.lists
+        moved = 0
+        if first:
+            moved = _jit.slack_fill(rows, m_j, self.dirty, model.slack, model.fmax, self.moment, self.force,
+                                    self.shortfall, self.branch, self.change, self.nans, idx["moved"], idx["values"])
+        else:
+            self.change[rows] = 0.0
+        empty = np.empty((0, 0))
+        self.moved = seed_pass(rows, self.dirty, m_j, model.base_moment, model.low_moment, model.arm, self.high,
+                               model.fi, model.ei, model.unmet, self.moment, self.shortfall, self.branch, empty, empty,
+                               model.base_force, model.fmax, self.force, first, self.change, self.nans,
+                               idx["moved"], idx["values"], moved, self.cert, self.given)
+
+    def evaluate(self, rows: np.ndarray, plain: bool) -> np.ndarray:
+        """The fiber state of the moved cells, the fiber velocity within their fd4 stencil, the
+        a = 1 force there (``plain``: as computed, else only lowered; ``dirty`` marks the samples
+        whose bound changed) and the bounds check; returns whether each of ``rows`` has every
+        activation in [0, 1] to the tolerance."""
+        f, b, idx, t = self.fibers, self._buffers, self.lists, self.template.state
+        self.ws.iteration += 1
+        moved = self.moved
+        lt_all, lm_all = self.out.tendon_length.reshape(-1), self.out.fiber_length.reshape(-1)
+        for c0 in range(0, moved, BLOCK_CELLS):
+            c1 = min(c0 + BLOCK_CELLS, moved)
+            strain, lnorm, fl, fpe = (b[key][:c1 - c0] for key in ("b", "lnorm", "fl", "fpe"))
+            if f.compliant:
+                f.curves.tendon_force_length_inverse(idx["values"][c0:c1], strain)
+            _jit.moved_geometry(*idx["moved"][:3], c0, c1, strain, f.compliant, f.lmt, f.ls, f.l0, f.height,
+                                f.strain_scale, self.flags, lt_all, lm_all, self.cos, lnorm)
+            f.curves.active_force_length(lnorm, fl)
+            f.curves.passive_force_length(lnorm, fpe)
+            _jit.store_length_curves(idx["moved"][0], c0, c1, fl, fpe, self.fl, self.fpe)
+        count, self.n_ever = _jit.velocity_cells(
+            idx["moved"], moved, self.ws.iteration, self.stamp, self.flags, f.compliant, lm_all, t[_jit.T_FIBER],
+            self.cos, t[_jit.T_COS], f.vmt, f.vmax, f.fd4, f.step, self.out.fiber_velocity.reshape(-1), idx["ever"],
+            self.n_ever, idx["velocity"], idx["vnorm"], np.empty((2, f.lmt.shape[0]), dtype=np.int64))
+        flat_force, flat_high = self.force.reshape(-1), self.high.reshape(-1)
+        for c0 in range(0, count, BLOCK_CELLS):
+            c1 = min(c0 + BLOCK_CELLS, count)
+            fv = f.curves.force_velocity(idx["vnorm"][c0:c1], b["fv"][:c1 - c0])
+            _jit.range_cells(idx["velocity"], c0, c1, fv, flat_force, self.flags, self.fl, self.fpe, self.cos, self.fv,
+                             t[_jit.T_FL], t[_jit.T_FPE], t[_jit.T_COS], self.template.bad, f.fmax, plain,
+                             self.tolerance, flat_high, self.dirty, self.bad_count)
+        return self.bad_count[rows] == 0
+
+    def finish(self, shortfall: np.ndarray, balance_tolerance: float,
+               fme_out: np.ndarray | None = None) -> FiberState:
+        """The reported fiber state at the final forces (:class:`~exotendon._fiber_jit.FiberState`,
+        (K, M, N)); ``feasible`` (K, N) = |``shortfall``| ≤ ``balance_tolerance`` and every
+        activation of the sample in [0, 1] to the tolerance (``fme_out``: f_ME of the cells with
+        their own velocity, in cell order, for the template)."""
+        f, o, t, idx = self.fibers, self.out, self.template.state, self.lists
+        self.feasible = self.outputs.feasible
+        _jit.finish_cells(self.force, shortfall, self.flags, self.cos, self.fl, self.fpe, t, f.fmax, f.vmax, f.vmt,
+                          balance_tolerance, self.tolerance, o.activation, o.fiber_power, o.mtu_power,
+                          o.metabolic_power, self.feasible)
+        ever, count = idx["ever"], self.n_ever
+        vnorm = idx["vnorm"]
+        _jit.metabolic_list(ever, count, o.fiber_velocity.reshape(-1), f.vmax, vnorm)
+        fme = idx["values"]
+        for c0 in range(0, count, BLOCK_CELLS):
+            c1 = min(c0 + BLOCK_CELLS, count)
+            f.curves.metabolic_rate(vnorm[c0:c1], fme[c0:c1])
+        _jit.finish_velocity_cells(ever, count, fme, self.force, self.flags, self.cos, self.fl, self.fpe, self.fv, t,
+                                   f.fmax, f.vmax, f.vmt, self.tolerance, o.activation, o.fiber_velocity,
+                                   o.fiber_power, o.mtu_power, o.metabolic_power, self.feasible)
+        if fme_out is not None:
+            fme_out[ever[0, :count]] = fme[:count]
+        return o
