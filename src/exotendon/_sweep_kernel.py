@@ -17,11 +17,12 @@ import numpy as np
 import xarray as xr
 
 from . import _fiber_jit as _fiber
+from . import _so_final as _final
 from . import _so_jit as _so
 from . import _sweep_jit as _jit
 from . import geometry as _geometry
 from . import muscle as _muscle
-from ._so_linear import FIBER_BLOCK, StoredFiberState
+from ._so_linear import FIBER_BLOCK
 from .curves import get_curve_set
 from .errors import ParameterError
 from .redistribution import UNMET
@@ -554,26 +555,21 @@ def static_optimization_kernel(
                 # the inverse dynamics at the final forces is the last share of the stage
                 report("fiber state", 0.9 * iterations / max_iterations)
                 rows = kept[:n_kept].copy()
-    # the distinct rows copied to every stiffness × sample, (K, M, N) and (K, N), compiled
-    # (one allocation for the three (K, M, N) arrays: huge pages, as FiberPass.state)
-    out, values, qp_feasible = np.empty((3, k, n_m, n)), np.empty((2, k, n)), np.empty((k, n), dtype=bool)
-    _so.scatter(source, force, activation, model.arm_hip, feasible, np.stack([shortfall, residual]), out,
-                qp_feasible, values)
-    (force_kmn, qp_activation, moment), (shortfall, residual) = out, values
-    memo = None
-    if model.tendon == "compliant" and store.shape[0] > 0:
-        # each row's fiber state at its final forces, from its last linearization (the same bits)
-        memo = StoredFiberState(store, source, force_kmn.shape)
-    state = inverse(model, force_kmn, memo)
+    # the distinct rows copied to every stiffness × sample, (K, M, N) and (K, N), and the fiber state at
+    # the final forces: each row's from its last linearization (the same bits), evaluated only where the
+    # fd4 stencil meets an engaged sample, elsewhere stiffness row 0's (compiled, _so_final)
+    final = _final.final_state(fiber_pass(model), store, source, force, activation, model.arm_hip, feasible,
+                               np.stack([shortfall, residual]), ACTIVATION_TOLERANCE)
+    (force_kmn, qp_activation, moment), state, (shortfall, residual) = final["results"], final["state"], \
+        final["values"]
     report("fiber state", 1.0)
-    # feasible = the moment balances (QP, to BALANCE_TOLERANCE) AND the reported activation (the
-    # compliant inverse at the QP's forces) is in [0, 1] to ACTIVATION_TOLERANCE
-    in_bounds = _so.in_bounds(state.activation, ACTIVATION_TOLERANCE)
     return {
         "moment": moment,
         "force": force_kmn,
         "state": state,
-        "feasible": qp_feasible & in_bounds,
+        # the moment balances (QP, to BALANCE_TOLERANCE) AND the reported activation (the compliant
+        # inverse at the QP's forces) is in [0, 1] to ACTIVATION_TOLERANCE
+        "feasible": final["flags"] & final["in_bounds"],
         "converged": residual <= tolerance,
         "shortfall": shortfall,
         "residual": residual.max(axis=-1),

@@ -50,6 +50,7 @@ LAYERS: dict[str, int] = {
     "_sweep_dataset": 3, "design": 3, "_design_grid": 3,
     "_fiber_jit": 3, "_curve_blocks": 3,  # issue 13: the compiled fiber-state passes of the sweep
     "_so_jit": 3, "_so_linear": 3,  # issue 13: the static optimization's fused fixed-point step
+    "_so_final": 3,  # issue 13: the static optimization's final state where it differs from the slack spring's
     "energy_comparison": 3,  # issue 14: the sweep's energy under every metabolic model
     "moment_decomposition": 3,  # issue 10: passive / active decomposition of a sweep
     # 4 I/O of studies and settings: OpenSim files and models,
