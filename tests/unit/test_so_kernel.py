@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from exotendon import _qp_jit, _so_jit, _so_linear, muscle
+from exotendon import _qp_jit, _so_jit, _so_linear, _sweep_kernel, muscle
 from exotendon._so_jit import _A, _C, _D, _HI, _LO, _NW
 from exotendon._sweep_kernel import static_optimization_kernel, sweep_model
 from exotendon.calibration.results import Calibration
@@ -176,3 +176,25 @@ def test_kernel_balances_the_hip_with_a_curve_set_without_the_fused_path(model):
     assert feasible.mean() > 0.5
     assert np.abs(balance[feasible]).max() <= 1e-9
     assert out["converged"].mean() > 0.9
+
+
+@pytest.mark.parametrize("wrap", [False, True])
+def test_final_state_where_the_stencil_meets_the_spring_is_the_full_inverse_bit_for_bit(model, wrap):
+    """_so_final evaluates the fiber state only where the fd4 stencil (samples s − 2 … s + 2,
+    periodic) meets an engaged sample and copies stiffness row 0's elsewhere: it must equal the
+    whole compliant inverse dynamics at the kernel's forces, fresh, in every field; ``wrap``: the
+    spring moment rolled so its engaged window crosses the cycle's end (the periodic stencil)."""
+    m_j = np.asarray(LinearTorsionalSpring().moment(model.hip, np.linspace(0.0, 1000.0, 12)), dtype=float)
+    if wrap:
+        engaged = np.flatnonzero(m_j[-1] != 0.0)
+        m_j = np.roll(m_j, m_j.shape[1] - 1 - engaged[0], axis=1)
+        assert m_j[-1, -1] != 0.0 and m_j[-1, 0] != 0.0
+    out = static_optimization_kernel(model, m_j, knee_balance=False, max_iterations=50, tolerance=1e-2)
+    assert 0.0 < (m_j == 0.0).mean() < 1.0  # slack and engaged samples: copies and evaluations
+    fresh = _sweep_kernel.fiber_pass(model).state(out["force"])
+    for name in ("activation", "tendon_length", "fiber_length", "fiber_velocity", "fiber_power", "mtu_power",
+                 "metabolic_power"):
+        np.testing.assert_array_equal(getattr(out["state"], name), getattr(fresh, name), err_msg=name)
+    in_bounds = ((fresh.activation >= -1e-6) & (fresh.activation <= 1.0 + 1e-6)).all(axis=1)
+    assert not (out["feasible"] & ~in_bounds).any()
+    np.testing.assert_array_equal(out["moment"], out["force"] * model.arm_hip)
