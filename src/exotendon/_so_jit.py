@@ -100,17 +100,17 @@ def hip_warm(ws, m, b, guess):
         guess = b / c2
     low = -np.inf
     high = np.inf
-    for j in range(2 * m):
-        i = j % m
-        ci = ws[_C, i]
-        v = (ws[_LO, i] if j < m else ws[_HI, i]) / ci if ci != 0.0 else 0.0
-        if v <= guess:
-            if v > low:
-                low = v
-        elif v < high:
-            high = v
-        elif v != v:
-            return False, np.nan, b
+    for bound in (_LO, _HI):  # the 2M breakpoints, lower bounds first (no j % m: an integer division)
+        for i in range(m):
+            ci = ws[_C, i]
+            v = ws[bound, i] / ci if ci != 0.0 else 0.0
+            if v <= guess:
+                if v > low:
+                    low = v
+            elif v < high:
+                high = v
+            elif v != v:
+                return False, np.nan, b
     if not (low > -np.inf and high < np.inf):
         return False, np.nan, b
     if not (_g(ws, m, low) < b and _g(ws, m, high) >= b):
