@@ -50,15 +50,17 @@ def _needed(source, k, n, slot):
     for r in range(1, k):
         base = r * n
         for s in range(n):
-            need = False
-            for d in range(-2, 3):
-                if source[base + (s + d) % n] >= n:
-                    need = True
-            if need:
+            slot[base + s] = -1
+        for s in range(n):  # each engaged sample marks its stencil's samples (no modulo in the loop)
+            if source[base + s] >= n:
+                for d in range(-2, 3):
+                    t = s + d
+                    t = t + n if t < 0 else (t - n if t >= n else t)
+                    slot[base + t] = 0
+        for s in range(n):
+            if slot[base + s] == 0:
                 slot[base + s] = count
                 count += 1
-            else:
-                slot[base + s] = -1
     return count
 
 
@@ -88,41 +90,48 @@ def _finish(source, slot, store, force, activation_rows, arm, fmax, vmax, vmt, v
             tolerance, out, results, flag_out, value_out, in_bounds):
     """Evaluated cells: :func:`exotendon._fiber_jit._state_finish`'s arithmetic at the distinct
     row's stored state (``store`` (5, S, M): L_T, L_M, cos α, f_L, f_PE) into ``out`` (7, K, M,
-    N); other cells: stiffness row 0's. Also ``results`` (3, K, M, N) = (force, QP activation,
-    ``arm`` × force), the (K, N) gathers of ``flags`` and ``values`` (V, S), and ``in_bounds``:
-    every muscle's activation within [−tolerance, 1 + tolerance] (NaN: False)."""
+    N); other cells: stiffness row 0's (there the forces are row 0's too). Also ``results`` (3,
+    K, M, N) = (force, QP activation, ``arm`` × force), the (K, N) gathers of ``flags`` and
+    ``values`` (V, S), and ``in_bounds``: every muscle's activation within [−tolerance, 1 +
+    tolerance] (NaN: False)."""
     _, k, m, n = out.shape
+    flat, flat_results = out.reshape(7, k, m * n), results.reshape(3, k, m * n)
     for r in range(k):
         base = r * n
+        if r > 0:  # stiffness row 0's, then the evaluated cells over it (contiguous copies)
+            for f in range(7):
+                for c in range(m * n):
+                    flat[f, r, c] = flat[f, 0, c]
+            for f in range(3):
+                for c in range(m * n):
+                    flat_results[f, r, c] = flat_results[f, 0, c]
         for s in range(n):
-            in_bounds[r, s] = True
-        for i in range(m):
-            for s in range(n):
-                src = source[base + s]
+            p = slot[base + s]
+            if p < 0:
+                in_bounds[r, s] = in_bounds[0, s]
+                continue
+            src = source[base + s]
+            ok = True
+            for i in range(m):
                 ft = force[src, i]
                 results[0, r, i, s] = ft
                 results[1, r, i, s] = activation_rows[src, i]
                 results[2, r, i, s] = arm[i, s] * ft
-                p = slot[base + s]
-                if p >= 0:
-                    c = p * m + i
-                    cos_a = store[2, src, i]
-                    d = store[3, src, i] * fv_b[c]
-                    d = ACTIVE_MULTIPLIER_FLOOR if abs(d) < ACTIVE_MULTIPLIER_FLOOR else d
-                    a = (ft / cos_a - fmax[i] * store[4, src, i]) / (fmax[i] * d)
-                    out[0, r, i, s] = a
-                    out[1, r, i, s] = store[0, src, i]
-                    out[2, r, i, s] = store[1, src, i]
-                    out[3, r, i, s] = vm_b[c]
-                    out[4, r, i, s] = -(ft / cos_a) * vm_b[c]
-                    out[5, r, i, s] = -ft * vmt[i, s]
-                    out[6, r, i, s] = (0.0 if a < 0.0 else a) * fmax[i] * vmax[i] * fme_b[c]
-                else:
-                    for f in range(7):
-                        out[f, r, i, s] = out[f, 0, i, s]
-                a = out[0, r, i, s]
+                c = p * m + i
+                cos_a = store[2, src, i]
+                d = store[3, src, i] * fv_b[c]
+                d = ACTIVE_MULTIPLIER_FLOOR if abs(d) < ACTIVE_MULTIPLIER_FLOOR else d
+                a = (ft / cos_a - fmax[i] * store[4, src, i]) / (fmax[i] * d)
+                out[0, r, i, s] = a
+                out[1, r, i, s] = store[0, src, i]
+                out[2, r, i, s] = store[1, src, i]
+                out[3, r, i, s] = vm_b[c]
+                out[4, r, i, s] = -(ft / cos_a) * vm_b[c]
+                out[5, r, i, s] = -ft * vmt[i, s]
+                out[6, r, i, s] = (0.0 if a < 0.0 else a) * fmax[i] * vmax[i] * fme_b[c]
                 if not (a >= -tolerance and a <= 1.0 + tolerance):
-                    in_bounds[r, s] = False
+                    ok = False
+            in_bounds[r, s] = ok
         for s in range(n):
             src = source[base + s]
             flag_out[r, s] = flags[src]
