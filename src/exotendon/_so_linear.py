@@ -53,7 +53,7 @@ from .curves import (
 )
 from .muscle import MIN_FIBER_PROJECTION
 
-__all__ = ["SampleLinearization", "StoredFiberState", "FIBER_BLOCK", "BLOCK_CELLS"]
+__all__ = ["SampleLinearization", "FIBER_BLOCK", "BLOCK_CELLS"]
 
 #: Cells (row × muscle) per block: 2¹⁴ cells = 128 kB per buffer, so a block's buffers stay in
 #: the 2nd-level cache (the values do not depend on it).
@@ -320,50 +320,3 @@ class SampleLinearization:
 
 #: The keys of :meth:`SampleLinearization.block` that the fused step reads, in its order.
 FIBER_BLOCK = ("active", "passive", "lt", "lm", "cos", "fl", "fpe")
-
-
-class StoredFiberState:
-    """A fiber state already evaluated at the forces of a (K, M, N) block, in the form
-    :meth:`exotendon._fiber_jit.FiberPass.state` takes as ``memo``: ``lt``, ``lm``, ``cos``,
-    ``fl``, ``fpe`` [m, m, 1, 1, 1] (the last five of :data:`FIBER_BLOCK`), each sliced by flat
-    (K·M·N) cell ranges of whole stiffness rows. The values are the distinct rows' ``store`` (5,
-    S, M), row ``source[r · N + s]`` for stiffness r, sample s, gathered per slice into a small
-    buffer (no (K, M, N) copies); :meth:`refresh` has nothing to recompute."""
-
-    def __init__(self, store: np.ndarray, source: np.ndarray, shape: tuple[int, int, int]) -> None:
-        self.lt, self.lm, self.cos, self.fl, self.fpe = (_Gathered(field, source, shape) for field in store)
-
-    def refresh(self, force: np.ndarray, rows: np.ndarray) -> None:
-        """Nothing: the state is at the forces it is used with."""
-
-
-class _Gathered:
-    """One stored field, read by slices of whole stiffness rows (see :class:`StoredFiberState`)."""
-
-    def __init__(self, store: np.ndarray, source: np.ndarray, shape: tuple[int, int, int]) -> None:
-        self.store, self.source = store, source
-        _, self.m, self.n = shape
-        self.buffer = np.empty(0)
-
-    def __getitem__(self, cells: slice) -> np.ndarray:
-        per_row = self.m * self.n
-        r0, r1 = cells.start // per_row, cells.stop // per_row
-        if cells.step is not None or r0 * per_row != cells.start or r1 * per_row != cells.stop:
-            raise ValueError(f"slice {cells}: expected whole stiffness rows of {per_row} cells")
-        if self.buffer.size < (r1 - r0) * per_row:
-            self.buffer = np.empty((r1 - r0) * per_row)
-        out = self.buffer[:(r1 - r0) * per_row]
-        _gather_rows(self.store, self.source, r0, r1, self.n, out)
-        return out
-
-
-@njit(**_J)
-def _gather_rows(store, source, r0, r1, n, out):
-    """Stiffness rows r0:r1 of the (K, M, N) field from the distinct rows' ``store`` (S, M), flat."""
-    m = store.shape[1]
-    c = 0
-    for r in range(r0, r1):
-        for i in range(m):
-            for s in range(n):
-                out[c] = store[source[r * n + s], i]
-                c += 1

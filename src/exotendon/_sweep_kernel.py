@@ -442,7 +442,8 @@ def static_optimization_kernel(
     linearization (:class:`exotendon._so_linear.SampleLinearization`), then one fused pass of
     residual, bookkeeping, relaxation and QP (:func:`exotendon._so_jit.step_block`, each QP warm
     from the row's previous one). The final inverse dynamics takes each row's fiber lengths and
-    length curves from its last linearization, which was at its final forces (the same bits).
+    length curves from its last linearization, which was at its final forces (the same bits), and
+    evaluates only where the fd4 stencil meets an engaged sample (:mod:`exotendon._so_final`).
     """
     k, n = m_j.shape
     n_m = len(model.roles.names)
