@@ -65,7 +65,7 @@ def _g(ws, m, x):
     return g
 
 
-@njit(inline="always", **_J)
+@njit(**_J)
 def hip_warm(ws, m, b, guess):
     """The hip-only QP min Σ a² s.t. Σ c a = b, lo ≤ a ≤ hi of the loaded ``ws`` from the
     multiplier ``guess`` (NaN: none). Returns (solved, λ, b'): when ``solved``, ``ws[_A]`` holds
@@ -131,7 +131,7 @@ def hip_warm(ws, m, b, guess):
     return True, lam, b
 
 
-@njit(inline="always", **_J)
+@njit(**_J)
 def hip_beyond(ws, m, b1, tolerance):
     """The hip + knee QP of the loaded ``ws`` when the hip target ``b1`` is beyond the reachable
     hip range by more than 2 ``tolerance`` and no muscle's hip coefficient is 0: the hip-priority
@@ -167,7 +167,7 @@ def _pinv2(g11, g12, g22):
     return 0.0, 0.0, 0.0
 
 
-@njit(inline="always", **_J)
+@njit(**_J)
 def knee_warm(ws, m, b1, b2, l1, l2):
     """The hip + knee QP (Σ c a = b1, Σ d a = b2) of the loaded ``ws`` by the dual Newton of
     ``qp_row`` from (``l1``, ``l2``), at most :data:`WARM_ITERATIONS` steps, accepted at its
