@@ -12,6 +12,8 @@
   modes, on the calibration in tests/data.
 * With a curve set without the fused path (degroote2016) the kernel meets the hip moment balance
   wherever it reports a feasible sample.
+* The final state evaluated only where the fd4 stencil meets an engaged sample (exotendon._so_final)
+  is the whole inverse dynamics at the kernel's forces, bit for bit.
 """
 
 from __future__ import annotations
