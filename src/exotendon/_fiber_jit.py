@@ -1,5 +1,5 @@
 """Compiled fiber-state passes of the stiffness sweep (issue 13): the compliant (or rigid) inverse
-dynamics at the sweep's forces, the seed rule's force range and the static optimization's
+dynamics at the sweep's forces, the seed rule's a = 0 force and the static optimization's
 linearization, fused and in blocks of cells that stay in cache.
 
 Each pass is, per block: a compiled (numba) stage that reads the forces and writes the
@@ -11,9 +11,8 @@ arithmetic is that of the NumPy reference each pass replaces, in the same order:
 * :meth:`FiberPass.state` — :func:`exotendon.muscle.inverse_dynamics` (fiber length, periodic
   fiber velocity, activation, powers, the luo2022 metabolic power of eqs. 12–14) at forces
   (K, M, N), returned as a :class:`FiberState`;
-* :class:`SeedRange` — the seed rule's a = 1 force update and activation bounds
-  (``_sweep_kernel.seed_kernel``), re-evaluated only where the forces moved, and
-  :meth:`FiberPass.passive` its a = 0 force;
+* :meth:`FiberPass.passive` — the seed rule's a = 0 force (its a = 1 force and the seed
+  iteration are :mod:`exotendon._seed_iteration`'s);
 * :class:`SampleLinearization` — :meth:`exotendon.muscle.CompliantLinearization.coefficients`
   (defined in :mod:`exotendon._so_linear`, re-exported here).
 
@@ -53,7 +52,7 @@ from .curves import TENDON_STRAIN_AT_ONE_NORM_FORCE
 from .muscle import ACTIVE_MULTIPLIER_FLOOR, MIN_FIBER_PROJECTION
 from .numerics import periodic_derivative
 
-__all__ = ["FiberState", "FiberPass", "SeedRange", "SampleLinearization", "BLOCK_CELLS"]
+__all__ = ["FiberState", "FiberPass", "SampleLinearization", "BLOCK_CELLS"]
 
 #: Cells (stiffness × muscle × sample) per block: 2¹⁴ cells = 128 kB per buffer, so a block's
 #: dozen buffers stay in the 2nd-level cache (the values do not depend on it).
@@ -261,35 +260,21 @@ class FiberPass:
         for j0 in range(0, rows.size, self.block_rows):
             yield j0, min(j0 + self.block_rows, rows.size)
 
-    def state(self, force: np.ndarray, memo: SeedRange | None = None) -> FiberState:
-        """The inverse dynamics (compliant or rigid tendon) at MTU forces ``force`` (K, M, N) [N].
-        With ``memo`` (the seed iteration's :class:`SeedRange` of this shape) the fiber lengths and
-        length curves of the cells whose force it last evaluated are its own (the same bits)."""
+    def state(self, force: np.ndarray) -> FiberState:
+        """The inverse dynamics (compliant or rigid tendon) at MTU forces ``force`` (K, M, N) [N]."""
         force = np.ascontiguousarray(force, dtype=float)
         # one allocation for the seven results: above 4 MiB NumPy asks for huge pages, and seven
         # separate 3 MB arrays (K = 1001) cost 3x the pass in page faults
         out = FiberState(*np.empty((7,) + force.shape))
         rows = np.arange(force.shape[0])
-        if memo is not None:
-            memo.refresh(force, rows)
-        cells = self.lmt.size
         buffers = self._buffers(rows.size)
         for j0, j1 in self._blocks(rows):
-            if memo is None:
-                b = self._fiber(force, rows, j0, j1, buffers)
-            else:
-                b = {k: v[:(j1 - j0) * cells] for k, v in buffers.items()}
-                b.update({k: getattr(memo, k)[j0 * cells:j1 * cells] for k in ("lt", "lm", "cos", "fl", "fpe")})
-                self._velocity(b, j1 - j0)
+            b = self._fiber(force, rows, j0, j1, buffers)
             self.curves.metabolic_rate(b["vnorm"], b["fme"])
             _state_finish(force, rows, j0, j1, self.fmax, self.vmax, self.vmt, b["fl"], b["fpe"], b["fv"], b["fme"],
                           b["lt"], b["lm"], b["cos"], b["vm"], out.activation, out.tendon_length, out.fiber_length,
                           out.fiber_velocity, out.fiber_power, out.mtu_power, out.metabolic_power)
         return out
-
-    def seed_range(self, shape: tuple[int, int, int]) -> SeedRange:
-        """The seed rule's force-range pass over forces of ``shape`` (K, M, N) (:class:`SeedRange`)."""
-        return SeedRange(self, shape)
 
     def passive(self, force: np.ndarray) -> np.ndarray:
         """F at a = 0, cos α F_max f_PE [N], at the fiber state of forces ``force`` (M, N) (pointwise)."""
@@ -298,197 +283,3 @@ class FiberPass:
         out = np.empty(force.size)
         _passive_finish(self.fmax, b["fpe"], b["cos"], out)
         return out.reshape(force.shape)
-
-
-# ---------------------------------------------------------------------------------------------
-# the seed rule's force range, re-evaluated only where the forces moved
-# ---------------------------------------------------------------------------------------------
-@njit(**_J)
-def _moved_cells(force, rows, fmax, evaluated, stamp, iteration, cells, mus, aux, normalized):
-    """Cells of ``rows`` whose force differs from the one last evaluated (``evaluated``; NaN never
-    equals): flat index, muscle and sample into ``cells``, ``mus``, ``aux``, F / F_max into
-    ``normalized``; ``stamp`` = iteration there. Returns their number."""
-    _, m, n = force.shape
-    count = 0
-    for r in rows:
-        for i in range(m):
-            for s in range(n):
-                f = force[r, i, s]
-                if not f == evaluated[r, i, s]:
-                    evaluated[r, i, s] = f
-                    stamp[r, i, s] = iteration
-                    cells[count] = (r * m + i) * n + s
-                    mus[count] = i
-                    aux[count] = s
-                    normalized[count] = _slack(f / fmax[i])
-                    count += 1
-    return count
-
-
-@njit(**_J)
-def _moved_geometry(cells, mus, aux, c0, c1, strain_c, compliant, lmt, ls, l0, height, strain_scale, lt_all,
-                    lm_all, cos_all, lnorm_b):
-    """L_M, cos α (into the flat per-cell ``lm_all``, ``cos_all``) and l̃ (block buffer) of the moved
-    cells c0:c1."""
-    for c in range(c0, c1):
-        cell, i, s = cells[c], mus[c], aux[c]
-        lt = ls[i] * (1.0 + strain_c[c - c0] / strain_scale[i]) if compliant else ls[i]
-        x = lmt[i, s] - lt
-        x_min = MIN_FIBER_PROJECTION * l0[i]
-        if x < x_min:
-            x = x_min
-        lm = _hypot(x, height[i])
-        lt_all[cell] = lt
-        lm_all[cell] = lm
-        cos_all[cell] = x / lm
-        lnorm_b[c - c0] = lm / l0[i]
-
-
-@njit(**_J)
-def _store(cells, c0, c1, fl_b, fpe_b, fl_all, fpe_all):
-    for c in range(c0, c1):
-        fl_all[cells[c]] = fl_b[c - c0]
-        fpe_all[cells[c]] = fpe_b[c - c0]
-
-
-@njit(inline="always", **_J)
-def _wrap(t, n):
-    """t modulo n (periodic sample index) for t in [−2, n + 1]."""
-    return t if 0 <= t < n else t % n
-
-
-@njit(**_J)
-def _velocity_cells(rows, stamp, iteration, compliant, lm_all, cos_all, vmt, vmax, fd4, step, cells, mus, aux,
-                    vnorm):
-    """Cells of ``rows`` whose fiber velocity can have changed (a moved cell within the fd4 stencil
-    s − 2 … s + 2; rigid: the cell itself): flat index, muscle and (row × N + sample) into
-    ``cells``, ``mus``, ``aux``, ṽ into ``vnorm``. Returns their number."""
-    _, m, n = stamp.shape
-    a0, a1, a2, a3 = fd4[0], fd4[1], fd4[2], fd4[3]
-    count = 0
-    for r in rows:
-        for i in range(m):
-            c0 = (r * m + i) * n
-            first = -1
-            for s in range(n):
-                if stamp[r, i, s] == iteration:
-                    first = s
-                    break
-            if first < 0:  # nothing moved in this muscle's cycle
-                continue
-            for s in range(n):
-                moved = stamp[r, i, s] == iteration
-                if compliant and not moved:
-                    moved = (stamp[r, i, _wrap(s - 2, n)] == iteration or stamp[r, i, _wrap(s - 1, n)] == iteration
-                             or stamp[r, i, _wrap(s + 1, n)] == iteration
-                             or stamp[r, i, _wrap(s + 2, n)] == iteration)
-                if not moved:
-                    continue
-                if compliant:
-                    vm = _fd4_at(lm_all, c0, s, n, a0, a1, a2, a3) / step
-                else:
-                    vm = cos_all[c0 + s] * vmt[i, s]
-                cells[count] = c0 + s
-                mus[count] = i
-                aux[count] = r * n + s
-                vnorm[count] = -vm / vmax[i]
-                count += 1
-    return count
-
-
-@njit(**_J)
-def _range_cells(cells, mus, aux, c0, c1, fv_b, force, fl_all, fpe_all, cos_all, fmax, plain, high,
-                 violation_all, dirty):
-    """At the velocity cells c0:c1 (flat arrays): F(a = 1) = cos α F_max (f_PE + f_L f_V) into
-    ``high`` (plain, or only lowered; ``dirty`` (K·N) marks a sample whose bound changed) and the
-    activation's violation max(−a, a − 1) of [0, 1] into ``violation_all`` (NaN propagates)."""
-    for c in range(c0, c1):
-        cell, i = cells[c], mus[c]
-        scale = cos_all[cell] * fmax[i]
-        passive = scale * fpe_all[cell]
-        active = scale * _floored(fl_all[cell], fv_b[c - c0])
-        hi = passive + active
-        a = (force[cell] - passive) / active
-        old = high[cell]
-        if plain or hi < old or hi != hi:
-            if not hi == old:
-                dirty[aux[c]] = True
-            high[cell] = hi
-        violation_all[cell] = max(-a, a - 1.0) if a == a else a
-
-
-@njit(**_J)
-def _row_violation(rows, violation_all, out):
-    """Each row's largest cell violation (NaN propagates, as np.max)."""
-    _, m, n = violation_all.shape
-    for j in range(rows.size):
-        worst = -np.inf
-        for i in range(m):
-            for s in range(n):
-                v = violation_all[rows[j], i, s]
-                if v > worst or v != v:
-                    worst = v
-        out[j] = worst
-
-
-class SeedRange:
-    """The seed iteration's force-range pass (``_sweep_kernel.seed_kernel``) over forces (K, M, N),
-    with the per-cell fiber state it last computed. :meth:`update` re-evaluates the curves only at
-    cells whose force moved since (bit for bit: every other cell's state is the same function of
-    the same force) and the fiber velocity only within the fd4 stencil of those, so the later
-    iterations, where about 1 % of the forces still move, cost a small share of the first."""
-
-    def __init__(self, fibers: FiberPass, shape: tuple[int, int, int]) -> None:
-        self.fibers = fibers
-        size = int(np.prod(shape))
-        # two allocations (huge pages, as FiberPass.state): the per-cell state and the cell lists
-        real, index = np.empty((8, size)), np.empty((4, size), dtype=np.int32)  # K·M·N < 2³¹
-        self.evaluated = real[0].reshape(shape)  # the force of each cell's stored state
-        self.evaluated.fill(np.nan)
-        self.lt, self.lm, self.cos, self.fl, self.fpe, self.values = real[1:7]
-        self.violation = real[7].reshape(shape)
-        self.stamp = index[0].reshape(shape)
-        self.stamp.fill(0)
-        self.cells, self.mus, self.aux = index[1:]
-        self.iteration = 0
-        size = min(BLOCK_CELLS, self.cells.size)
-        self._buffers = {k: np.empty(size) for k in ("b", "lnorm", "fl", "fpe", "fv")}
-
-    def update(self, force: np.ndarray, rows: np.ndarray, high: np.ndarray, plain: bool,
-               dirty: np.ndarray) -> np.ndarray:
-        """At the fiber state of the forces of ``rows`` of ``force`` (K, M, N) [N] (C-contiguous):
-        write the a = 1 force into those rows of ``high`` (``plain``: as computed; else only
-        lowered; ``dirty`` (K, N) set where it changed) and return each row's largest violation of
-        0 ≤ a ≤ 1 by the activation of its forces, shape (len(rows),)."""
-        f, b = self.fibers, self._buffers
-        idx = (self.cells, self.mus, self.aux)
-        self.refresh(force, rows)
-        count = _velocity_cells(rows, self.stamp, self.iteration, f.compliant, self.lm, self.cos, f.vmt, f.vmax,
-                                f.fd4, f.step, *idx, self.values)
-        flat_force, flat_high, flat_dirty = force.reshape(-1), high.reshape(-1), dirty.reshape(-1)
-        for c0 in range(0, count, BLOCK_CELLS):
-            c1 = min(c0 + BLOCK_CELLS, count)
-            fv = f.curves.force_velocity(self.values[c0:c1], b["fv"][:c1 - c0])
-            _range_cells(*idx, c0, c1, fv, flat_force, self.fl, self.fpe, self.cos, f.fmax, plain, flat_high,
-                         self.violation.reshape(-1), flat_dirty)
-        out = np.empty(rows.size)
-        _row_violation(rows, self.violation, out)
-        return out
-
-    def refresh(self, force: np.ndarray, rows: np.ndarray) -> None:
-        """The stored fiber lengths and length curves of ``rows`` at ``force``: recomputed where
-        the force moved since they were (those cells are stamped with the new iteration)."""
-        f, b = self.fibers, self._buffers
-        self.iteration += 1
-        idx = (self.cells, self.mus, self.aux)
-        count = _moved_cells(force, rows, f.fmax, self.evaluated, self.stamp, self.iteration, *idx, self.values)
-        for c0 in range(0, count, BLOCK_CELLS):
-            c1 = min(c0 + BLOCK_CELLS, count)
-            k = {key: v[:c1 - c0] for key, v in b.items()}
-            if f.compliant:
-                f.curves.tendon_force_length_inverse(self.values[c0:c1], k["b"])
-            _moved_geometry(*idx, c0, c1, k["b"], f.compliant, f.lmt, f.ls, f.l0, f.height, f.strain_scale,
-                            self.lt, self.lm, self.cos, k["lnorm"])
-            f.curves.active_force_length(k["lnorm"], k["fl"])
-            f.curves.passive_force_length(k["lnorm"], k["fpe"])
-            _store(self.cells, c0, c1, k["fl"], k["fpe"], self.fl, self.fpe)

@@ -7,7 +7,7 @@ at the rows' current forces, :func:`step_block` does the rest of the iteration f
 one compiled pass, with no (S, M) temporaries: the consistency residual max_i |F_i − (A_i a_i +
 P_i)| and the stall bookkeeping, then, for each row still iterating, the under-relaxed update of
 its linearization (the pinned muscles held) and its QP. The arithmetic is that of the passes it
-replaced (``_sweep_jit.consistency_check`` and ``relax_and_solve``), in their order; the iterates
+replaced (the former ``_sweep_jit.consistency_check`` and ``relax_and_solve``), in their order; the iterates
 are the same. The QP is started from the row's previous solution (its multipliers λ), which is
 exact, not an approximation:
 

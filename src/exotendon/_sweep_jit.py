@@ -1,12 +1,9 @@
-"""Compiled (numba) steps of the static-optimization fixed point of the stiffness sweep (issue 13).
-
-:func:`exotendon._sweep_kernel.static_optimization_kernel` iterates, over the rows (stiffness ×
-cycle sample) not yet consistent or stalled: linearize the compliant tendon at the current
-forces (NumPy, the curve set's own functions), then the two steps here, each one compiled pass
-over those rows — :func:`consistency_check` (residual, best-so-far, stall bookkeeping) and
-:func:`relax_and_solve` (under-relaxed linearization, pinned muscles held, the QP of the row
-by :func:`exotendon._qp_jit.qp_row`, the new forces written in place). Rows are independent;
-the arithmetic is that of the NumPy passes they replace, in the same order.
+"""Compiled (numba) seed rule of the stiffness sweep (issue 13): :func:`seed_pass`, the bounded
+seed rule (``redistribution.bounded_seed``, docs/sweep.md "Mode seed") and the force update of
+each sample in one compiled pass over the rows, used by the seed iteration
+(:mod:`exotendon._seed_iteration`) and, through :func:`seed_rows`, by
+:func:`exotendon.redistribution.bounded_seed`. The static optimization's compiled fixed point is
+:mod:`exotendon._so_jit`'s.
 """
 
 from __future__ import annotations
@@ -14,10 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._qp_jit import activation as qp_activation
-from ._qp_jit import qp_row, scratch
-
-__all__ = ["consistency_check", "relax_and_solve"]
+__all__ = ["BASELINE_SLACK", "seed_pass", "seed_rows"]
 
 #: Seed rule: a baseline activation within this distance of [0, 1] counts as inside, as a
 #: fraction of the muscle's a = 0 … 1 moment range. Equal to the calibration's
@@ -26,72 +20,6 @@ __all__ = ["consistency_check", "relax_and_solve"]
 #: was clipped to a = 0 and the 6e-6 N·m counted as a shortfall at every J > 0, even where
 #: the spring gives no moment (docs/sweep.md, "Mode seed").
 BASELINE_SLACK = 1e-6
-
-
-@njit(cache=True, error_model="numpy")
-def consistency_check(rows, force, activation, active, passive, residual, best, last_gain, pinned,
-                      iteration, tolerance, stall_fraction, stall_window):
-    """Residual max_i |F_i − (A_i a_i + P_i)| [N] of each of ``rows`` at its new linearization
-    ``active``, ``passive`` (len(rows), M), written into ``residual``; a row improves when the
-    residual falls below (1 − ``stall_fraction``) × its best so far (``best``, ``last_gain``
-    updated) and is stalled after ``stall_window`` iterations without improving. Returns
-    (residual of the rows, stalled, stalled with residual > tolerance and not yet pinned)."""
-    n, m = active.shape
-    r_out = np.empty(n)
-    stalled = np.empty(n, dtype=np.bool_)
-    pin_now = np.empty(n, dtype=np.bool_)
-    for j in range(n):
-        row = rows[j]
-        r = abs(force[row, 0] - (active[j, 0] * activation[row, 0] + passive[j, 0]))
-        for i in range(1, m):
-            e = abs(force[row, i] - (active[j, i] * activation[row, i] + passive[j, i]))
-            if e > r or e != e:  # NaN propagates, as np.max does
-                r = e
-        r_out[j] = r
-        residual[row] = r
-        if r < best[row] * (1.0 - stall_fraction):
-            best[row] = r
-            last_gain[row] = iteration
-        stalled[j] = iteration - last_gain[row] >= stall_window
-        pin_now[j] = stalled[j] and r > tolerance and not pinned[row]
-    return r_out, stalled, pin_now
-
-
-@njit(cache=True, error_model="numpy")
-def relax_and_solve(rows, keep, active, passive, relaxation, coef_a, coef_p, pinned, pin_a, pin_p, sample,
-                    arm_rows, target, lower, upper, knee_rows, knee_target, knee, tolerance,
-                    force, activation, feasible, shortfall):
-    """For each ``rows[j]`` with ``keep[j]``: with ``relaxation`` ω > 0, move its linearization
-    ``coef_a``, ``coef_p`` (S, M) by ω towards ``active[j]``, ``passive[j]`` (ω = 0: keep it),
-    hold the pinned muscles' (finite ``pin_a``, ``pin_p``), solve its QP (hip, and knee with
-    ``knee``; arms of cycle sample ``sample[row]``; ``tolerance`` [N·m]) and write ``force``
-    (= A a + P), ``activation``, ``feasible`` and ``shortfall`` of the row in place."""
-    n = rows.size
-    m = coef_a.shape[1]
-    w, iw = scratch(m)
-    for j in range(n):
-        if not keep[j]:
-            continue
-        row = rows[j]
-        if relaxation > 0.0:
-            for i in range(m):
-                coef_a[row, i] += relaxation * (active[j, i] - coef_a[row, i])
-                coef_p[row, i] += relaxation * (passive[j, i] - coef_p[row, i])
-        if pinned[row]:
-            for i in range(m):
-                if np.isfinite(pin_a[row, i]):
-                    coef_a[row, i] = pin_a[row, i]
-                if np.isfinite(pin_p[row, i]):
-                    coef_p[row, i] = pin_p[row, i]
-        s = sample[row]
-        ok, short, _, _, _, _, _ = qp_row(coef_a, coef_p, arm_rows, knee_rows, row, s, target[row], knee_target[s],
-                                          knee, tolerance, lower, upper, w, iw)
-        for i in range(m):
-            a_i = qp_activation(w, i)
-            activation[row, i] = a_i
-            force[row, i] = coef_a[row, i] * a_i + coef_p[row, i]
-        feasible[row] = ok
-        shortfall[row] = short
 
 
 # ---------------------------------------------------------------------------------------------

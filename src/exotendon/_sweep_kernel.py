@@ -20,7 +20,6 @@ from . import _fiber_jit as _fiber
 from . import _seed_iteration as _seed
 from . import _so_final as _final
 from . import _so_jit as _so
-from . import _sweep_jit as _jit
 from . import geometry as _geometry
 from . import muscle as _muscle
 from ._so_linear import FIBER_BLOCK
@@ -257,15 +256,6 @@ def fiber_pass(model: SweepModel) -> _fiber.FiberPass:
                                                 tendon=model.tendon, pennation=model.pennation,
                                                 stride_time=model.stride_time)
     return model.cache["fiber"]
-
-
-def inverse(model: SweepModel, force: np.ndarray, memo: _fiber.SeedRange | None = None) -> _fiber.FiberState:
-    """Compliant (or rigid) inverse dynamics at MTU forces ``force`` (K, M, N) [N], the
-    calibration's step I (analytic MTU velocity, periodic fiber velocity; the reported fields of
-    :func:`exotendon.muscle.inverse_dynamics`, bit for bit), compiled (:mod:`exotendon._fiber_jit`;
-    ``memo``: the seed iteration's fiber state, reused where it is at these forces)."""
-    with np.errstate(all="ignore"):
-        return fiber_pass(model).state(force, memo)
 
 
 class Reporter:

@@ -367,7 +367,7 @@ def bounded_seed(base: np.ndarray, m_j: np.ndarray, low: np.ndarray, high: np.nd
     def flat(x):
         return np.ascontiguousarray(np.broadcast_to(x, (n_muscles,) + lead), dtype=float).reshape(n_muscles, size)
 
-    # compiled, one sample at a time (exotendon._sweep_jit.seed_sample, the sweep's own rule)
+    # compiled, one pass over the samples (exotendon._sweep_jit.seed_pass, the sweep's own rule)
     new, shortfall, t, extra, branch = _jit.seed_rows(
         flat(base), np.ascontiguousarray(np.broadcast_to(m_j, lead), dtype=float).reshape(size),
         flat(low), flat(high), fi, ei, UNMET)

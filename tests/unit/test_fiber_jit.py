@@ -88,44 +88,16 @@ def test_state_is_the_inverse_dynamics_bit_for_bit(model, tendon, pennation, cur
 
 
 @pytest.mark.parametrize("tendon, pennation, curves", VARIANTS)
-def test_seed_range_is_the_reference_and_reevaluates_only_moved_cells(model, tendon, pennation, curves):
+def test_passive_force_is_the_reference(model, tendon, pennation, curves):
+    """FiberPass.passive (the seed rule's a = 0 force, pointwise) is the reference's a = 0 force
+    bit for bit. (The seed iteration's a = 1 force and its re-evaluation of moved cells are
+    tests/unit/test_seed_kernel.py's.)"""
     fp = fibers(model, tendon, pennation, curves)
     f = forces(model, k=5, seed=1)
-    k, _, n = f.shape
-    memo = fp.seed_range(f.shape)
-    high = np.zeros_like(f)
-    dirty = np.zeros((k, n), dtype=bool)
-    rows = np.arange(k)
     with np.errstate(all="ignore"):
-        violation = memo.update(f, rows, high, True, dirty)
-        low, hi, a = np.broadcast_arrays(*reference_range(model, f, tendon, pennation, curves))
-    np.testing.assert_array_equal(high, hi)
-    np.testing.assert_array_equal(violation, np.max(np.maximum(-a, a - 1.0), axis=(-2, -1)))
-    np.testing.assert_array_equal(fp.passive(f[2]), low[2])
-    np.testing.assert_array_equal(dirty, np.any(hi != 0.0, axis=1))
-    # move a few cells of rows 1 and 3 (and row 4, which is not in this update's rows)
-    g = f.copy()
-    g[1, 2, 40] *= 1.1
-    g[3, 0, 0] *= 0.9
-    g[3, 3, 99] *= 1.05
-    g[4] *= 1.2
-    before = high.copy()
-    dirty[:] = False
-    some = np.array([1, 2, 3])
-    with np.errstate(all="ignore"):
-        violation = memo.update(g, some, high, False, dirty)
-        _, hi_g, a_g = np.broadcast_arrays(*reference_range(model, g, tendon, pennation, curves))
-    expected = before.copy()
-    expected[some] = np.minimum(before[some], hi_g[some])
-    np.testing.assert_array_equal(high, expected)
-    np.testing.assert_array_equal(violation, np.max(np.maximum(-a_g, a_g - 1.0), axis=(-2, -1))[some])
-    np.testing.assert_array_equal(dirty, np.any(high != before, axis=1))
-    assert not dirty[[0, 2, 4]].any()
-    # the final state from the stored fiber state (row 4 never evaluated at g) is the state
-    with np.errstate(all="ignore"):
-        via_memo, fresh = fp.state(g, memo), fp.state(g)
-    for name in FIELDS:
-        np.testing.assert_array_equal(getattr(via_memo, name), getattr(fresh, name), err_msg=name)
+        low, _, _ = np.broadcast_arrays(*reference_range(model, f, tendon, pennation, curves))
+        for k in range(f.shape[0]):
+            np.testing.assert_array_equal(fp.passive(f[k]), low[k])
 
 
 @pytest.mark.parametrize("pennation", ["none", "constant_thickness"])
