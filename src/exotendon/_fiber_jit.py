@@ -39,7 +39,6 @@ Examples
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -47,6 +46,7 @@ import numpy as np
 from numba import njit
 
 from ._curve_blocks import curve_blocks
+from ._jit_scalars import hypot_exact, slack
 from ._so_linear import SampleLinearization
 from .curves import TENDON_STRAIN_AT_ONE_NORM_FORCE
 from .muscle import ACTIVE_MULTIPLIER_FLOOR, MIN_FIBER_PROJECTION
@@ -84,12 +84,6 @@ class FiberState:
 # ---------------------------------------------------------------------------------------------
 # compiled stages over stiffness rows (K, M, N): rows[j0:j1] of ``force``, cells in block order
 # ---------------------------------------------------------------------------------------------
-@njit(inline="always", **_J)
-def _slack(x):
-    """np.maximum(x, 0.0): a tendon cannot push (F ≤ 0 is the slack length; NaN stays NaN, −0 → +0)."""
-    return x if x > 0.0 or x != x else 0.0
-
-
 @njit(**_J)
 def _normalized_force(force, rows, j0, j1, fmax, out):
     """max(F / F_max, 0) of rows ``rows[j0:j1]`` of ``force`` (K, M, N), flat in ``out``."""
@@ -99,14 +93,8 @@ def _normalized_force(force, rows, j0, j1, fmax, out):
         r = rows[j]
         for i in range(m):
             for s in range(n):
-                out[c] = _slack(force[r, i, s] / fmax[i])
+                out[c] = slack(force[r, i, s] / fmax[i])
                 c += 1
-
-
-@njit(inline="always", **_J)
-def _hypot(x, h):
-    """sqrt(x² + h²) as np.hypot (the same bits): |x| exactly where h = 0 (no pennation)."""
-    return abs(x) if h == 0.0 else math.hypot(x, h)
 
 
 @njit(**_J)
@@ -126,7 +114,7 @@ def _geometry(strain_c, nrows, compliant, lmt, ls, l0, height, strain_scale, lt_
                 x = lmt[i, s] - lt
                 if x < x_min:
                     x = x_min
-                lm = _hypot(x, height[i])
+                lm = hypot_exact(x, height[i])
                 lt_b[c] = lt
                 lm_b[c] = lm
                 cos_b[c] = x / lm

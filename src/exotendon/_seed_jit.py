@@ -20,9 +20,11 @@ Cells are flat indices (r·M + i)·N + n of C-contiguous (K, M, N) arrays.
 
 from __future__ import annotations
 
-import math
 
 from numba import njit
+
+from ._jit_scalars import hypot_exact
+from ._jit_scalars import slack as nonnegative  # slack_fill's argument is named slack
 
 from .muscle import ACTIVE_MULTIPLIER_FLOOR, MIN_FIBER_PROJECTION
 
@@ -40,18 +42,6 @@ BAD_KNOWN = 4
 BAD = 8
 
 _J = dict(cache=True, error_model="numpy")
-
-
-@njit(inline="always", **_J)
-def _slack(x):
-    """np.maximum(x, 0.0) (NaN stays NaN, −0 → +0): a tendon cannot push."""
-    return x if x > 0.0 or x != x else 0.0
-
-
-@njit(inline="always", **_J)
-def _hypot(x, h):
-    """np.hypot(x, h) (the same bits): |x| exactly where h = 0 (no pennation)."""
-    return abs(x) if h == 0.0 else math.hypot(x, h)
 
 
 @njit(inline="always", **_J)
@@ -95,7 +85,7 @@ def slack_fill(rows, m_j, dirty, slack, fmax, moment, force, shortfall, branch, 
                     moved_list[1, moved] = i
                     moved_list[2, moved] = s
                     moved_list[3, moved] = r
-                    normalized[moved] = _slack(force0[i, s] / fmax[i])
+                    normalized[moved] = nonnegative(force0[i, s] / fmax[i])
                     moved += 1
             shortfall[r, s] = shortfall0[s]
             branch[r, s] = branch0[s]
@@ -120,7 +110,7 @@ def moved_geometry(cells, mus, aux, c0, c1, strain_c, compliant, lmt, ls, l0, he
         x_min = MIN_FIBER_PROJECTION * l0[i]
         if x < x_min:
             x = x_min
-        lm = _hypot(x, height[i])
+        lm = hypot_exact(x, height[i])
         lt_all[cell] = lt
         lm_all[cell] = lm
         cos_all[cell] = x / lm

@@ -35,13 +35,13 @@ True
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 from numba import njit
 
 from ._curve_blocks import Luo2022Blocks, curve_blocks
+from ._jit_scalars import hypot_exact, slack
 from .curves import (
     LUO2022_FL_LENGTH_EXPONENT,
     LUO2022_FL_SHAPE_EXPONENT,
@@ -61,18 +61,6 @@ BLOCK_CELLS = 2 ** 14
 _J = dict(cache=True, error_model="numpy")
 
 
-@njit(inline="always", **_J)
-def _slack(x):
-    """np.maximum(x, 0.0): a tendon cannot push (NaN stays NaN, −0 → +0)."""
-    return x if x > 0.0 or x != x else 0.0
-
-
-@njit(inline="always", **_J)
-def _hypot(x, h):
-    """sqrt(x² + h²) as np.hypot (the same bits): |x| exactly where h = 0 (no pennation)."""
-    return abs(x) if h == 0.0 else math.hypot(x, h)
-
-
 @njit(**_J)
 def _sample_force(force, rows, j0, j1, fmax, scale, out):
     """max(F / F_max, 0) / ``scale`` of rows ``rows[j0:j1]`` of ``force`` (S, M), flat in ``out``
@@ -82,7 +70,7 @@ def _sample_force(force, rows, j0, j1, fmax, scale, out):
     for j in range(j0, j1):
         r = rows[j]
         for i in range(m):
-            f = _slack(force[r, i] / fmax[i])
+            f = slack(force[r, i] / fmax[i])
             out[c] = f if scale == 1.0 else f / scale
             c += 1
 
@@ -104,7 +92,7 @@ def _sample_geometry(rows, j0, j1, sample, lmt, vmt, ls, l0, height, strain_scal
             x_min = MIN_FIBER_PROJECTION * l0[i]
             if x < x_min:
                 x = x_min
-            lm = _hypot(x, height[i])
+            lm = hypot_exact(x, height[i])
             # x / lm: exactly 1 where lm = |x| = x > 0 (no pennation; NaN stays NaN), a division saved
             cos_a = x / lm if height[i] != 0.0 or x != x else 1.0
             cos_b[c] = cos_a
@@ -134,7 +122,7 @@ def _luo_gather(force, rows, j0, j1, sample, params, lmt, fv_table, skip, out, l
             if skip and f == 0.0:
                 where[c] = -1 - (s * m + i)
             else:
-                out[count] = _slack(f / params[4, i]) / LUO2022_TENDON_SCALE
+                out[count] = slack(f / params[4, i]) / LUO2022_TENDON_SCALE
                 lmt_b[count] = lmt[s, i]
                 v_b[count] = fv_table[s, i]
                 for k in range(5):
