@@ -122,8 +122,10 @@ def test_readme_quotes_the_default_study(default_study):
     for quoted in (f"**{m.joint_pearson_r2:.3f}**", f"**{m.joint_rmse:.3f}**", f"| {m.metabolic_energy:.1f} (",
                    f"{seed_opt.stiffness:.1f} N·m/rad, {seed_opt.change_percent:.2f} %".replace("-", "−"),
                    f"{so_opt.stiffness:.1f} N·m/rad, {so_opt.change_percent:.2f} % ({so_energy0:.1f} J at J = 0)"
-                   .replace("-", "−")):
-        assert quoted in text, quoted
+                   .replace("-", "−"),
+                   # the caption of the README figure (scripts/make_readme_figure.py draws this study)
+                   f"The optimum is {seed_opt.stiffness:.1f} N·m/rad ({seed_opt.change_percent:.2f} %)".replace("-", "−")):
+        assert quoted in " ".join(text.split()), quoted
     assert _muscle_r2(m) in text, _muscle_r2(m)
     emg = " / ".join(f"{m.emg_pearson_r2[k]:.2f}" for k in MUSCLES)  # issue 11: against the EMG envelope
     assert f"**{emg}**" in text, emg
