@@ -248,6 +248,8 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
     ws = np.empty((_NW, 2 * m))
     w, iw = scratch(m)
     n_pin = 0
+    b_a, b_p = block[0], block[1]
+    z_a, z_p = zero[0], zero[1]
     for j in range(j0, j1):
         jb = j - j0
         row = rows[j]
@@ -255,8 +257,12 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
             r = 0.0
             for i in range(m):
                 pos = where[jb * m + i]
-                a = block[0][pos] if pos >= 0 else zero[0, -1 - pos]
-                p = block[1][pos] if pos >= 0 else zero[1, -1 - pos]
+                if pos >= 0:
+                    a = b_a[pos]
+                    p = b_p[pos]
+                else:
+                    a = z_a[-1 - pos]
+                    p = z_p[-1 - pos]
                 active[jb, i] = a
                 passive[jb, i] = p
                 e = abs(force[row, i] - (a * activation_out[row, i] + p))
@@ -299,13 +305,16 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
         s = sample[row]
         sp = 0.0
         skp = 0.0
+        held = pinned[row]
         for i in range(m):
             ws[_C, i] = arm_rows[s, i] * coef_a[row, i]
             sp += arm_rows[s, i] * coef_p[row, i]
-            ws[_D, i] = knee_rows[s, i] * coef_a[row, i]
-            skp += knee_rows[s, i] * coef_p[row, i]
-            ws[_LO, i] = lower[row, i]
-            ws[_HI, i] = upper[row, i]
+            if knee:
+                ws[_D, i] = knee_rows[s, i] * coef_a[row, i]
+                skp += knee_rows[s, i] * coef_p[row, i]
+            # bounds other than [0, 1] only where pinned (pin_step)
+            ws[_LO, i] = lower[row, i] if held else 0.0
+            ws[_HI, i] = upper[row, i] if held else 1.0
         b = target[row] - sp
         bk = knee_target[s] - skp
         l2 = np.nan
