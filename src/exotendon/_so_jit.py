@@ -65,7 +65,7 @@ def _g(ws, m, x):
     return g
 
 
-@njit(**_J)
+@njit(inline="always", **_J)  # no reference-count updates of ws per row
 def hip_warm(ws, m, b, guess):
     """The hip-only QP min Σ a² s.t. Σ c a = b, lo ≤ a ≤ hi of the loaded ``ws`` from the
     multiplier ``guess`` (NaN: none). Returns (solved, λ, b'): when ``solved``, ``ws[_A]`` holds
@@ -290,28 +290,30 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
             n_next += 1
         if not solve_now:
             continue
-        # relax_and_solve: the under-relaxed linearization, the pinned muscles held
-        if relaxation > 0.0:
-            for i in range(m):
-                coef_a[row, i] += relaxation * (active[jb, i] - coef_a[row, i])
-                coef_p[row, i] += relaxation * (passive[jb, i] - coef_p[row, i])
-        if pinned[row]:
-            for i in range(m):
-                if np.isfinite(pin_a[row, i]):
-                    coef_a[row, i] = pin_a[row, i]
-                if np.isfinite(pin_p[row, i]):
-                    coef_p[row, i] = pin_p[row, i]
-        # the row's QP as qp_row loads it
+        # relax_and_solve: the under-relaxed linearization, the pinned muscles held, then the
+        # row's QP as qp_row loads it (one loop: each muscle's arithmetic in the same order)
         s = sample[row]
         sp = 0.0
         skp = 0.0
         held = pinned[row]
         for i in range(m):
-            ws[_C, i] = arm_rows[s, i] * coef_a[row, i]
-            sp += arm_rows[s, i] * coef_p[row, i]
+            ca = coef_a[row, i]
+            cp = coef_p[row, i]
+            if relaxation > 0.0:
+                ca += relaxation * (active[jb, i] - ca)
+                cp += relaxation * (passive[jb, i] - cp)
+            if held:
+                if np.isfinite(pin_a[row, i]):
+                    ca = pin_a[row, i]
+                if np.isfinite(pin_p[row, i]):
+                    cp = pin_p[row, i]
+            coef_a[row, i] = ca
+            coef_p[row, i] = cp
+            ws[_C, i] = arm_rows[s, i] * ca
+            sp += arm_rows[s, i] * cp
             if knee:
-                ws[_D, i] = knee_rows[s, i] * coef_a[row, i]
-                skp += knee_rows[s, i] * coef_p[row, i]
+                ws[_D, i] = knee_rows[s, i] * ca
+                skp += knee_rows[s, i] * cp
             # bounds other than [0, 1] only where pinned (pin_step)
             ws[_LO, i] = lower[row, i] if held else 0.0
             ws[_HI, i] = upper[row, i] if held else 1.0
@@ -335,7 +337,8 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
                 activation_out[row, i] = a_i
                 force[row, i] = f
                 hip += arm_rows[s, i] * f
-                knee_m += knee_rows[s, i] * f
+                if knee:
+                    knee_m += knee_rows[s, i] * f
             hip_res = target[row] - hip
             ok = ok and abs(hip_res) <= balance_tolerance
             if knee:
