@@ -248,7 +248,7 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
     ws = np.empty((_NW, 2 * m))
     w, iw = scratch(m)
     n_pin = 0
-    b_a, b_p = block[0], block[1]
+    b_a, b_p, b_lt, b_lm, b_cos, b_fl, b_fpe = block
     z_a, z_p = zero[0], zero[1]
     for j in range(j0, j1):
         jb = j - j0
@@ -278,8 +278,15 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
             if keep_state and not (go_on and solve_now):  # its final linearization (if pinned: a later one)
                 for i in range(m):
                     pos = where[jb * m + i]
-                    for v in range(5):
-                        store[v, row, i] = block[2 + v][pos] if pos >= 0 else zero[2 + v, -1 - pos]
+                    if pos >= 0:
+                        store[0, row, i] = b_lt[pos]
+                        store[1, row, i] = b_lm[pos]
+                        store[2, row, i] = b_cos[pos]
+                        store[3, row, i] = b_fl[pos]
+                        store[4, row, i] = b_fpe[pos]
+                    else:
+                        for v in range(5):
+                            store[v, row, i] = zero[2 + v, -1 - pos]
             if pin:
                 pin_j[n_pin] = jb
                 n_pin += 1
