@@ -41,7 +41,8 @@ from numba import njit
 
 from ._qp_jit import NEWTON_ACCEPT, NEWTON_REGULARIZATION, activation, qp_row, scratch
 
-__all__ = ["WARM_ITERATIONS", "hip_warm", "hip_beyond", "knee_warm", "step_block", "scatter", "in_bounds"]
+__all__ = ["WARM_ITERATIONS", "hip_warm", "hip_beyond", "knee_warm", "step_block", "distinct_rows", "scatter",
+           "in_bounds"]
 
 #: Dual Newton iterations from the previous λ (hip + knee) before the cold solve takes over (a
 #: numerical choice; a converged warm Newton is exact whatever the count).
@@ -364,6 +365,41 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
         lam[row, 0] = l1
         lam[row, 1] = l2
     return n_next, n_pin
+
+
+@njit(**_J)
+def distinct_rows(m_j, target, passive, active, passive_coef):
+    """The distinct rows of a sweep: stiffness row 0 and every (stiffness, sample) with spring
+    moment ``m_j`` (K, N) ≠ 0 (the others pose row 0's problem). Returns ``source`` (K·N): the
+    distinct row of each stiffness × sample; ``sample`` (S,) each row's cycle sample; its QP
+    target (``target`` − M_J) − ``passive`` (N,) [N·m]; and the rigid-tendon coefficients
+    ``active``, ``passive_coef`` (M, N) [N] of its sample, (S, M) each."""
+    k, n = m_j.shape
+    m = active.shape[0]
+    count = n
+    for r in range(1, k):
+        for s in range(n):
+            if m_j[r, s] != 0.0:
+                count += 1
+    source = np.empty(k * n, dtype=np.int64)
+    sample = np.empty(count, dtype=np.int64)
+    row_target = np.empty(count)
+    coef_a = np.empty((count, m))
+    coef_p = np.empty((count, m))
+    c = 0
+    for r in range(k):
+        for s in range(n):
+            if r > 0 and not m_j[r, s] != 0.0:
+                source[r * n + s] = s  # row 0's
+                continue
+            source[r * n + s] = c
+            sample[c] = s
+            row_target[c] = target[s] - m_j[r, s] - passive[s]
+            for i in range(m):
+                coef_a[c, i] = active[i, s]
+                coef_p[c, i] = passive_coef[i, s]
+            c += 1
+    return source, sample, row_target, coef_a, coef_p
 
 
 @njit(**_J)

@@ -455,12 +455,11 @@ def static_optimization_kernel(
     n_m = len(model.roles.names)
     # Rows where the spring is slack (M_J = 0) pose the J = 0 problem of their cycle sample
     # (work_grid[0] is always J = 0): solve the distinct rows only and copy the result.
-    distinct = ((np.arange(k) == 0)[:, None] | (m_j != 0.0)).reshape(k * n)
-    position = np.cumsum(distinct) - 1
-    all_samples = np.tile(np.arange(n), k)
-    source = np.where(distinct, position, position[all_samples])
-    sample = all_samples[distinct]  # cycle sample of each distinct row
-    target = (model.target - m_j - model.passive).reshape(k * n)[distinct]
+    rigid = _muscle.rigid_force_coefficients(
+        model.lmt, model.vmt, model.arrays, curves=model.curves, pennation=model.pennation
+    )
+    source, sample, target, coef_a, coef_p = _so.distinct_rows(  # and their rigid-tendon coefficients
+        np.asarray(m_j, dtype=float), model.target, model.passive, np.asarray(rigid.active), np.asarray(rigid.passive))
     n_rows = sample.size
     arm_rows = np.ascontiguousarray(model.arm_hip.T)  # (N, M)
     knee_rows = knee_target = None
@@ -484,7 +483,6 @@ def static_optimization_kernel(
     pinned = np.zeros(n_rows, dtype=bool)
     pin_a = np.full((n_rows, n_m), np.nan)  # linearization of a pinned muscle (else NaN)
     pin_p = np.full((n_rows, n_m), np.nan)
-    target = np.ascontiguousarray(target)
 
     lam = np.full((n_rows, 2), np.nan)  # each row's QP multipliers, the warm start of its next QP
     residual = np.zeros(n_rows)
@@ -502,11 +500,6 @@ def static_optimization_kernel(
                        (0, 0.0, 0.0, 0, True, relaxation, False), problem, lam, (feasible, shortfall), linearization,
                        rows, 0, rows, no_store)
 
-    rigid = _muscle.rigid_force_coefficients(
-        model.lmt, model.vmt, model.arrays, curves=model.curves, pennation=model.pennation
-    )
-    coef_a = np.ascontiguousarray(np.asarray(rigid.active).T)[sample]  # (S, M)
-    coef_p = np.ascontiguousarray(np.asarray(rigid.passive).T)[sample]
     rows = np.arange(n_rows)
     state = (force, activation, coef_a, coef_p)
     solve(rows, np.empty((2, 1, n_m)), 0.0)
