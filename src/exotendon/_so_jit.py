@@ -30,8 +30,9 @@ Whatever these do not certify is solved by ``qp_row`` itself. The hip-only sweep
 the same bit for bit; the knee-balanced one to round-off amplified by the fixed point (≤ 5e-9 N,
 relative 1e-10, on the stored calibration at 1001 stiffnesses; tests/unit/test_so_kernel.py).
 
-:func:`scatter` and :func:`in_bounds` copy the distinct rows to the sweep's (K, M, N) arrays and
-check the final activations.
+:func:`distinct_rows` picks the rows to solve (stiffness row 0 and every engaged sample) with their
+targets and rigid-tendon coefficients; :func:`scatter` and :func:`in_bounds` copy the distinct rows
+to the sweep's (K, M, N) arrays and check the final activations.
 """
 
 from __future__ import annotations
