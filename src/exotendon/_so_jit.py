@@ -30,8 +30,9 @@ Whatever these do not certify is solved by ``qp_row`` itself. The hip-only sweep
 the same bit for bit; the knee-balanced one to round-off amplified by the fixed point (≤ 5e-9 N,
 relative 1e-10, on the stored calibration at 1001 stiffnesses; tests/unit/test_so_kernel.py).
 
-:func:`scatter` and :func:`in_bounds` copy the distinct rows to the sweep's (K, M, N) arrays and
-check the final activations.
+:func:`distinct_rows` picks the rows to solve (stiffness row 0 and every engaged sample) with their
+targets and rigid-tendon coefficients; :func:`scatter` and :func:`in_bounds` copy the distinct rows
+to the sweep's (K, M, N) arrays and check the final activations.
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ from numba import njit
 
 from ._qp_jit import NEWTON_ACCEPT, NEWTON_REGULARIZATION, activation, qp_row, scratch
 
-__all__ = ["WARM_ITERATIONS", "hip_warm", "hip_beyond", "knee_warm", "step_block", "scatter", "in_bounds"]
+__all__ = ["WARM_ITERATIONS", "hip_warm", "hip_beyond", "knee_warm", "step_block", "distinct_rows", "scatter",
+           "in_bounds"]
 
 #: Dual Newton iterations from the previous λ (hip + knee) before the cold solve takes over (a
 #: numerical choice; a converged warm Newton is exact whatever the count).
@@ -65,7 +67,7 @@ def _g(ws, m, x):
     return g
 
 
-@njit(**_J)
+@njit(inline="always", **_J)  # no reference-count updates of ws per row
 def hip_warm(ws, m, b, guess):
     """The hip-only QP min Σ a² s.t. Σ c a = b, lo ≤ a ≤ hi of the loaded ``ws`` from the
     multiplier ``guess`` (NaN: none). Returns (solved, λ, b'): when ``solved``, ``ws[_A]`` holds
@@ -232,7 +234,8 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
     their final forces. Otherwise every row is iterated on with ``block_ap`` (2, rows, M) as its
     new linearization. For each (``settings[4]`` true: not the last iteration) the relaxed
     update and its QP, warm from ``lam`` (S, 2) (updated), else by ``qp_row``
-    (``relax_and_solve``). Returns (n_next, number to pin).
+    (``relax_and_solve``). ``problem[7]`` is True with knee balance, None without (a type, not a
+    value: each mode is its own compiled version). Returns (n_next, number to pin).
 
     One flat loop on purpose: a call that passes arrays costs two atomic reference-count
     updates per array, more than the arithmetic of a row.
@@ -240,7 +243,8 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
     force, activation_out, coef_a, coef_p = state
     residual, best, last_gain, pinned, pin_a, pin_p = bookkeeping
     iteration, tolerance, stall_fraction, stall_window, solve_now, relaxation, check = settings
-    sample, arm_rows, target, lower, upper, knee_rows, knee_target, knee, balance_tolerance = problem
+    sample, arm_rows, target, lower, upper, knee_rows, knee_target, knee_flag, balance_tolerance = problem
+    knee = knee_flag is not None  # a constant of each compiled version: the other mode's code drops out
     feasible, shortfall = out
     active, passive = block_ap[0], block_ap[1]
     m = coef_a.shape[1]
@@ -248,6 +252,8 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
     ws = np.empty((_NW, 2 * m))
     w, iw = scratch(m)
     n_pin = 0
+    b_a, b_p, b_lt, b_lm, b_cos, b_fl, b_fpe = block
+    z_a, z_p = zero[0], zero[1]
     for j in range(j0, j1):
         jb = j - j0
         row = rows[j]
@@ -255,8 +261,12 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
             r = 0.0
             for i in range(m):
                 pos = where[jb * m + i]
-                a = block[0][pos] if pos >= 0 else zero[0, -1 - pos]
-                p = block[1][pos] if pos >= 0 else zero[1, -1 - pos]
+                if pos >= 0:
+                    a = b_a[pos]
+                    p = b_p[pos]
+                else:
+                    a = z_a[-1 - pos]
+                    p = z_p[-1 - pos]
                 active[jb, i] = a
                 passive[jb, i] = p
                 e = abs(force[row, i] - (a * activation_out[row, i] + p))
@@ -272,8 +282,15 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
             if keep_state and not (go_on and solve_now):  # its final linearization (if pinned: a later one)
                 for i in range(m):
                     pos = where[jb * m + i]
-                    for v in range(5):
-                        store[v, row, i] = block[2 + v][pos] if pos >= 0 else zero[2 + v, -1 - pos]
+                    if pos >= 0:
+                        store[0, row, i] = b_lt[pos]
+                        store[1, row, i] = b_lm[pos]
+                        store[2, row, i] = b_cos[pos]
+                        store[3, row, i] = b_fl[pos]
+                        store[4, row, i] = b_fpe[pos]
+                    else:
+                        for v in range(5):
+                            store[v, row, i] = zero[2 + v, -1 - pos]
             if pin:
                 pin_j[n_pin] = jb
                 n_pin += 1
@@ -284,28 +301,33 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
             n_next += 1
         if not solve_now:
             continue
-        # relax_and_solve: the under-relaxed linearization, the pinned muscles held
-        if relaxation > 0.0:
-            for i in range(m):
-                coef_a[row, i] += relaxation * (active[jb, i] - coef_a[row, i])
-                coef_p[row, i] += relaxation * (passive[jb, i] - coef_p[row, i])
-        if pinned[row]:
-            for i in range(m):
-                if np.isfinite(pin_a[row, i]):
-                    coef_a[row, i] = pin_a[row, i]
-                if np.isfinite(pin_p[row, i]):
-                    coef_p[row, i] = pin_p[row, i]
-        # the row's QP as qp_row loads it
+        # relax_and_solve: the under-relaxed linearization, the pinned muscles held, then the
+        # row's QP as qp_row loads it (one loop: each muscle's arithmetic in the same order)
         s = sample[row]
         sp = 0.0
         skp = 0.0
+        held = pinned[row]
         for i in range(m):
-            ws[_C, i] = arm_rows[s, i] * coef_a[row, i]
-            sp += arm_rows[s, i] * coef_p[row, i]
-            ws[_D, i] = knee_rows[s, i] * coef_a[row, i]
-            skp += knee_rows[s, i] * coef_p[row, i]
-            ws[_LO, i] = lower[row, i]
-            ws[_HI, i] = upper[row, i]
+            ca = coef_a[row, i]
+            cp = coef_p[row, i]
+            if relaxation > 0.0:
+                ca += relaxation * (active[jb, i] - ca)
+                cp += relaxation * (passive[jb, i] - cp)
+            if held:
+                if np.isfinite(pin_a[row, i]):
+                    ca = pin_a[row, i]
+                if np.isfinite(pin_p[row, i]):
+                    cp = pin_p[row, i]
+            coef_a[row, i] = ca
+            coef_p[row, i] = cp
+            ws[_C, i] = arm_rows[s, i] * ca
+            sp += arm_rows[s, i] * cp
+            if knee:
+                ws[_D, i] = knee_rows[s, i] * ca
+                skp += knee_rows[s, i] * cp
+            # bounds other than [0, 1] only where pinned (pin_step)
+            ws[_LO, i] = lower[row, i] if held else 0.0
+            ws[_HI, i] = upper[row, i] if held else 1.0
         b = target[row] - sp
         bk = knee_target[s] - skp
         l2 = np.nan
@@ -326,7 +348,8 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
                 activation_out[row, i] = a_i
                 force[row, i] = f
                 hip += arm_rows[s, i] * f
-                knee_m += knee_rows[s, i] * f
+                if knee:
+                    knee_m += knee_rows[s, i] * f
             hip_res = target[row] - hip
             ok = ok and abs(hip_res) <= balance_tolerance
             if knee:
@@ -345,6 +368,41 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
         lam[row, 0] = l1
         lam[row, 1] = l2
     return n_next, n_pin
+
+
+@njit(**_J)
+def distinct_rows(m_j, target, passive, active, passive_coef):
+    """The distinct rows of a sweep: stiffness row 0 and every (stiffness, sample) with spring
+    moment ``m_j`` (K, N) ≠ 0 (the others pose row 0's problem). Returns ``source`` (K·N): the
+    distinct row of each stiffness × sample; ``sample`` (S,) each row's cycle sample; its QP
+    target (``target`` − M_J) − ``passive`` (N,) [N·m]; and the rigid-tendon coefficients
+    ``active``, ``passive_coef`` (M, N) [N] of its sample, (S, M) each."""
+    k, n = m_j.shape
+    m = active.shape[0]
+    count = n
+    for r in range(1, k):
+        for s in range(n):
+            if m_j[r, s] != 0.0:
+                count += 1
+    source = np.empty(k * n, dtype=np.int64)
+    sample = np.empty(count, dtype=np.int64)
+    row_target = np.empty(count)
+    coef_a = np.empty((count, m))
+    coef_p = np.empty((count, m))
+    c = 0
+    for r in range(k):
+        for s in range(n):
+            if r > 0 and not m_j[r, s] != 0.0:
+                source[r * n + s] = s  # row 0's
+                continue
+            source[r * n + s] = c
+            sample[c] = s
+            row_target[c] = target[s] - m_j[r, s] - passive[s]
+            for i in range(m):
+                coef_a[c, i] = active[i, s]
+                coef_p[c, i] = passive_coef[i, s]
+            c += 1
+    return source, sample, row_target, coef_a, coef_p
 
 
 @njit(**_J)
