@@ -234,8 +234,7 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
     their final forces. Otherwise every row is iterated on with ``block_ap`` (2, rows, M) as its
     new linearization. For each (``settings[4]`` true: not the last iteration) the relaxed
     update and its QP, warm from ``lam`` (S, 2) (updated), else by ``qp_row``
-    (``relax_and_solve``). ``problem[7]`` is True with knee balance, None without (a type, not a
-    value: each mode is its own compiled version). Returns (n_next, number to pin).
+    (``relax_and_solve``). Returns (n_next, number to pin).
 
     One flat loop on purpose: a call that passes arrays costs two atomic reference-count
     updates per array, more than the arithmetic of a row.
@@ -243,8 +242,7 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
     force, activation_out, coef_a, coef_p = state
     residual, best, last_gain, pinned, pin_a, pin_p = bookkeeping
     iteration, tolerance, stall_fraction, stall_window, solve_now, relaxation, check = settings
-    sample, arm_rows, target, lower, upper, knee_rows, knee_target, knee_flag, balance_tolerance = problem
-    knee = knee_flag is not None  # a constant of each compiled version: the other mode's code drops out
+    sample, arm_rows, target, lower, upper, knee_rows, knee_target, knee, balance_tolerance = problem
     feasible, shortfall = out
     active, passive = block_ap[0], block_ap[1]
     m = coef_a.shape[1]

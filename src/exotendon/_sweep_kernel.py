@@ -489,7 +489,7 @@ def static_optimization_kernel(
     best = np.full(n_rows, np.inf)  # smallest residual of each row so far
     last_gain = np.zeros(n_rows, dtype=np.int64)  # iteration of its last improvement
     book = (residual, best, last_gain, pinned, pin_a, pin_p)
-    problem = (sample, arm_rows, target, lower, upper, knee_rows, knee_target, knee_balance or None, BALANCE_TOLERANCE)
+    problem = (sample, arm_rows, target, lower, upper, knee_rows, knee_target, knee_balance, BALANCE_TOLERANCE)
     none, no_zero = np.empty(0), np.empty((len(FIBER_BLOCK), 1))
     store = no_store = np.empty((0, 1, 1))
 
