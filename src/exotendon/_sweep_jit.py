@@ -36,6 +36,12 @@ NO_FLEXOR_DEMAND = 2
 _LO, _HI, _AF, _NEWF, _W1, _W2, _ROOM, _GIVEN, _MORE, _OPEN, _COL = range(3, 14)
 
 
+#: The muscle set whose rule gets its own compiled copy of :func:`seed_pass`, with the counts
+#: (muscles, flexors) as constants: its loops over muscles fully unrolled, the same arithmetic in
+#: the same order (the default set: 2 flexors, 2 extensors; the rule took 25–30 % less time).
+UNROLLED_MUSCLES, UNROLLED_FLEXORS = 4, 2
+
+
 @njit(cache=True, error_model="numpy")
 def seed_pass(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, shortfall, branch, demand, extra,
               base_force, fmax, force, first, change, nans, moved_list, normalized, moved, cert, given):
@@ -68,8 +74,20 @@ def seed_pass(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, sho
     the rule's four fills (extensors by active extension or capacity, then by capacity; flexors
     likewise for a negative spring moment). A call per sample, or per fill, cost 20–30 % more in
     the reference counting of the arrays passed."""
-    n_m, n = base.shape
-    nf, ne = fi.size, ei.size
+    args = (rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, shortfall, branch, demand, extra,
+            base_force, fmax, force, first, change, nans, moved_list, normalized, moved, cert, given)
+    if base.shape[0] == UNROLLED_MUSCLES and fi.size == UNROLLED_FLEXORS:
+        return _seed_rule(args, UNROLLED_MUSCLES, UNROLLED_FLEXORS, UNROLLED_MUSCLES - UNROLLED_FLEXORS)
+    return _seed_rule(args, base.shape[0], fi.size, ei.size)
+
+
+@njit(inline="always", cache=True, error_model="numpy")
+def _seed_rule(args, n_m, nf, ne):
+    """:func:`seed_pass` with ``n_m`` muscles, ``nf`` flexors and ``ne`` extensors (constants
+    where inlined with constants)."""
+    (rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, shortfall, branch, demand, extra,
+     base_force, fmax, force, first, change, nans, moved_list, normalized, moved, cert, given) = args
+    n = base.shape[1]
     keep = demand.shape[0] > 0
     sweep = force.shape[0] > 0
     certify = cert.shape[0] > 0
