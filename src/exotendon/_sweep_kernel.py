@@ -327,8 +327,8 @@ def _seed_block(model: SweepModel, seed: _seed.SeedRule, fibers: _fiber.FiberPas
     """The seed iteration of the stiffness rows of ``part`` (spring moments ``m_j``), to its end;
     returns the number of iterations of its slowest row (the rows are independent)."""
     state = _seed.SeedState(fibers, seed.template, ACTIVATION_TOLERANCE, part, workspace)
-    rows = np.flatnonzero(np.any(m_j != 0.0, axis=-1))
-    idle = np.setdiff1d(np.arange(part.force.shape[0]), rows)  # J = 0 rows: the calibration
+    engaged = np.any(m_j != 0.0, axis=-1)
+    rows, idle = np.flatnonzero(engaged), np.flatnonzero(~engaged)  # idle: J = 0 rows, the calibration
     part.force[idle], part.moment[idle] = model.base_force, model.base_moment
     iterations = 0
     for iterations in range(1, SEED_MAX_ITERATIONS + 1):
