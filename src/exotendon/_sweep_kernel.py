@@ -72,8 +72,8 @@ SEED_FLOOR_BISECTIONS = 48
 #: Seed mode: a stiffness row has converged when no force changes by more than this [N].
 SEED_FORCE_TOLERANCE = 1e-2
 #: Seed mode: cells (stiffness × muscle × sample) per block of stiffness rows iterated together
-#: (their scratch, 122 B a cell: 8 MB, is reused by every block; the values do not depend on it).
-SEED_BLOCK_CELLS = 2 ** 16
+#: (their scratch, 122 B a cell: 16 MB, is reused by every block; the values do not depend on it).
+SEED_BLOCK_CELLS = 2 ** 17
 
 
 
@@ -374,7 +374,7 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     # in cache and is reused (faulted in once)
     block = max(1, min(k, SEED_BLOCK_CELLS // (m * n)))
     iterations = 0
-    # the model keeps one scratch for its calls (8 MB at most), so a call does not fault in a fresh
+    # the model keeps one scratch for its calls (16 MB at most), so a call does not fault in a fresh
     # one; a call while another holds it gets its own
     slot = model.cache.setdefault("seed_workspace", _seed.WorkspaceSlot())
     with slot.workspace(block * m * n) as workspace, np.errstate(all="ignore"):
