@@ -115,7 +115,7 @@ class SeedRule:
     ``ei``, the rule's round-off threshold ``unmet``, the fiber state ``template`` and the rule's
     result where the spring is slack at that state, ``slack`` = (moments, forces (M, N),
     shortfall, branch, force change from ``base_force``, number of NaN forces (N,), force moved
-    (M, N))."""
+    (M, N), the rule's certificate (N,) and extensor shares (M, N), as ``seed_pass`` leaves them))."""
 
     base_force: np.ndarray
     base_moment: np.ndarray
@@ -147,17 +147,17 @@ def seed_rule(fibers: FiberPass, base_force: np.ndarray, base_moment: np.ndarray
     # the rule at every sample with M_J = 0 at the calibration's state, one sample at a time so
     # that each sample's force change and NaN count come out separately
     one = np.zeros(1, dtype=np.int64)
+    cert, given = np.zeros((1, n), dtype=np.bool_), np.full((1, m, n), -1.0)
     for s in range(n):
         dirty = np.zeros((1, n), dtype=np.bool_)
         dirty[0, s] = True
         row_change, row_nans = np.zeros(1), np.zeros(1, dtype=np.int64)
         seed_pass(one, dirty, np.zeros((1, n)), base_moment, low, arm, template.high[None], fi, ei, float(unmet),
                   moment, shortfall, branch, empty, empty, base_force, fmax, force, True, row_change, row_nans,
-                  np.empty((4, m), dtype=np.int32), np.empty(m), 0, np.empty((0, 0), dtype=np.bool_),
-                  np.empty((0, 0, 0)))
+                  np.empty((4, m), dtype=np.int32), np.empty(m), 0, cert, given)
         change[s], nans[s] = row_change[0], row_nans[0]
     moved = ~(force[0] == base_force)
-    slack = (moment[0], force[0], shortfall[0], branch[0], change, nans, moved)
+    slack = (moment[0], force[0], shortfall[0], branch[0], change, nans, moved, cert[0], given[0])
     return SeedRule(base_force=base_force, base_moment=base_moment, arm=arm, low_moment=low, fmax=fmax, fi=fi, ei=ei,
                     unmet=float(unmet), template=template, slack=slack)
 
@@ -294,7 +294,8 @@ class SeedState:
         moved = 0
         if first:
             moved = _jit.slack_fill(rows, m_j, self.dirty, model.slack, model.fmax, self.moment, self.force,
-                                    self.shortfall, self.branch, self.change, self.nans, idx["moved"], idx["values"])
+                                    self.shortfall, self.branch, self.change, self.nans, idx["moved"], idx["values"],
+                                    self.cert, self.given)
         else:
             self.change[rows] = 0.0
         empty = np.empty((0, 0))

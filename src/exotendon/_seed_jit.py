@@ -57,14 +57,17 @@ def _wrap(t, n):
 
 
 @njit(**_J)
-def slack_fill(rows, m_j, dirty, slack, fmax, moment, force, shortfall, branch, change, nans, moved_list, normalized):
+def slack_fill(rows, m_j, dirty, slack, fmax, moment, force, shortfall, branch, change, nans, moved_list, normalized,
+               cert, given):
     """First iteration: mark the samples of ``rows`` with a spring moment ``dirty`` (for the rule)
     and give the others (M_J = 0) the rule's result at the calibration's state (the same inputs
     at every stiffness, so the same result): ``slack`` = (moments, forces (M, N), shortfall,
     branch, force change from the calibration's, number of NaN forces (N,), moved (M, N): force ≠
     the calibration's), which also start ``change`` and ``nans`` (K,); the cells whose force moved
-    into ``moved_list`` (4, ·) with F / F_max into ``normalized``. Returns their number."""
-    moment0, force0, shortfall0, branch0, e0, nan0, moved0 = slack
+    into ``moved_list`` (4, ·) with F / F_max into ``normalized``; the rule's certificate and
+    extensor shares of those samples (``slack``'s last two) into ``cert`` (K, N) and ``given``
+    (K, ·, N) (``seed_pass``: not recomputed while their bounds allow). Returns their number."""
+    moment0, force0, shortfall0, branch0, e0, nan0, moved0, cert0, given0 = slack
     _, m, n = moment.shape
     moved = 0
     for r in rows:
@@ -89,6 +92,9 @@ def slack_fill(rows, m_j, dirty, slack, fmax, moment, force, shortfall, branch, 
                     moved += 1
             shortfall[r, s] = shortfall0[s]
             branch[r, s] = branch0[s]
+            cert[r, s] = cert0[s]
+            for k in range(given0.shape[0]):
+                given[r, k, s] = given0[k, s]
             e = e0[s]
             if e > worst or e != e:
                 worst = e
