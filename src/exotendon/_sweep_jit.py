@@ -38,11 +38,11 @@ _LO, _HI, _AF, _NEWF, _W1, _W2, _ROOM, _GIVEN, _MORE, _OPEN, _COL = range(3, 14)
 
 #: The muscle set whose rule gets its own compiled copy of :func:`seed_pass`, with the counts
 #: (muscles, flexors) as constants: its loops over muscles fully unrolled, the same arithmetic in
-#: the same order (the default set: 2 flexors, 2 extensors; the rule took 25–30 % less time).
+#: the same order (the default set: 2 flexors, 2 extensors; the rule took 25–30 % less time). The
+#: two copies are separate compiled functions, each compiled (or loaded) on its first use.
 UNROLLED_MUSCLES, UNROLLED_FLEXORS = 4, 2
 
 
-@njit(cache=True, error_model="numpy")
 def seed_pass(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, shortfall, branch, demand, extra,
               base_force, fmax, force, first, change, nans, moved_list, normalized, moved, cert, given):
     """The bounded seed rule (``redistribution.bounded_seed``) at the samples ``dirty`` (K, N) of the
@@ -74,10 +74,27 @@ def seed_pass(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, sho
     the rule's four fills (extensors by active extension or capacity, then by capacity; flexors
     likewise for a negative spring moment). A call per sample, or per fill, cost 20–30 % more in
     the reference counting of the arrays passed."""
+    unrolled = base.shape[0] == UNROLLED_MUSCLES and fi.size == UNROLLED_FLEXORS
+    return (_seed_pass_unrolled if unrolled else _seed_pass_any)(
+        rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, shortfall, branch, demand, extra, base_force,
+        fmax, force, first, change, nans, moved_list, normalized, moved, cert, given)
+
+
+@njit(cache=True, error_model="numpy")
+def _seed_pass_unrolled(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, shortfall, branch, demand,
+                        extra, base_force, fmax, force, first, change, nans, moved_list, normalized, moved, cert, given):
+    """:func:`seed_pass` for :data:`UNROLLED_MUSCLES` muscles of which :data:`UNROLLED_FLEXORS` flexors."""
     args = (rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, shortfall, branch, demand, extra,
             base_force, fmax, force, first, change, nans, moved_list, normalized, moved, cert, given)
-    if base.shape[0] == UNROLLED_MUSCLES and fi.size == UNROLLED_FLEXORS:
-        return _seed_rule(args, UNROLLED_MUSCLES, UNROLLED_FLEXORS, UNROLLED_MUSCLES - UNROLLED_FLEXORS)
+    return _seed_rule(args, UNROLLED_MUSCLES, UNROLLED_FLEXORS, UNROLLED_MUSCLES - UNROLLED_FLEXORS)
+
+
+@njit(cache=True, error_model="numpy")
+def _seed_pass_any(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, shortfall, branch, demand, extra,
+                   base_force, fmax, force, first, change, nans, moved_list, normalized, moved, cert, given):
+    """:func:`seed_pass` for any muscle set."""
+    args = (rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, shortfall, branch, demand, extra,
+            base_force, fmax, force, first, change, nans, moved_list, normalized, moved, cert, given)
     return _seed_rule(args, base.shape[0], fi.size, ei.size)
 
 
