@@ -72,8 +72,8 @@ SEED_FLOOR_BISECTIONS = 48
 #: Seed mode: a stiffness row has converged when no force changes by more than this [N].
 SEED_FORCE_TOLERANCE = 1e-2
 #: Seed mode: cells (stiffness × muscle × sample) per block of stiffness rows iterated together
-#: (their scratch, 122 B a cell: 8 MB, is reused by every block; the values do not depend on it).
-SEED_BLOCK_CELLS = 2 ** 16
+#: (their scratch, 122 B a cell: 16 MB, is reused by every block; the values do not depend on it).
+SEED_BLOCK_CELLS = 2 ** 17
 
 
 
@@ -327,8 +327,8 @@ def _seed_block(model: SweepModel, seed: _seed.SeedRule, fibers: _fiber.FiberPas
     """The seed iteration of the stiffness rows of ``part`` (spring moments ``m_j``), to its end;
     returns the number of iterations of its slowest row (the rows are independent)."""
     state = _seed.SeedState(fibers, seed.template, ACTIVATION_TOLERANCE, part, workspace)
-    rows = np.flatnonzero(np.any(m_j != 0.0, axis=-1))
-    idle = np.setdiff1d(np.arange(part.force.shape[0]), rows)  # J = 0 rows: the calibration
+    engaged = np.any(m_j != 0.0, axis=-1)
+    rows, idle = np.flatnonzero(engaged), np.flatnonzero(~engaged)  # idle: J = 0 rows, the calibration
     part.force[idle], part.moment[idle] = model.base_force, model.base_moment
     iterations = 0
     for iterations in range(1, SEED_MAX_ITERATIONS + 1):
@@ -374,7 +374,7 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     # in cache and is reused (faulted in once)
     block = max(1, min(k, SEED_BLOCK_CELLS // (m * n)))
     iterations = 0
-    # the model keeps one scratch for its calls (8 MB at most), so a call does not fault in a fresh
+    # the model keeps one scratch for its calls (16 MB at most), so a call does not fault in a fresh
     # one; a call while another holds it gets its own
     slot = model.cache.setdefault("seed_workspace", _seed.WorkspaceSlot())
     with slot.workspace(block * m * n) as workspace, np.errstate(all="ignore"):
