@@ -8,22 +8,16 @@ evaluation after a change of a few cells."""
 
 from __future__ import annotations
 
-import dataclasses
-import json
-from pathlib import Path
-
 import numpy as np
 import pytest
-import xarray as xr
 
 from exotendon import muscle
 from exotendon._fiber_jit import FiberPass, SampleLinearization
 from exotendon._sweep_kernel import sweep_model
-from exotendon.calibration.results import Calibration
 from exotendon.curves import TENDON_STRAIN_AT_ONE_NORM_FORCE, get_curve_set
 from exotendon.numerics import periodic_derivative
+from tests.stored_calibration import stored_sweep_calibration
 
-DATA = Path(__file__).resolve().parents[1] / "data"
 FIELDS = ("activation", "tendon_length", "fiber_length", "fiber_velocity", "fiber_power", "mtu_power",
           "metabolic_power")
 VARIANTS = [("compliant", "none", "luo2022"), ("rigid", "none", "luo2022"),
@@ -32,10 +26,7 @@ VARIANTS = [("compliant", "none", "luo2022"), ("rigid", "none", "luo2022"),
 
 @pytest.fixture(scope="module")
 def model():
-    cal = Calibration.load(DATA / "sweep_calibration.json")
-    ts = json.loads((DATA / "sweep_calibration_timeseries.json").read_text())
-    stored = xr.Dataset({k: (("muscle", "cycle"), v) for k, v in ts.items()})
-    return sweep_model(dataclasses.replace(cal, timeseries=stored))
+    return sweep_model(stored_sweep_calibration())
 
 
 def forces(model, k=6, seed=0):

@@ -11,15 +11,12 @@ from the spring law alone.
 
 from __future__ import annotations
 
-import dataclasses
 import importlib.util
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-import xarray as xr
 
 REPO = Path(__file__).resolve().parents[2]
 _spec = importlib.util.spec_from_file_location("paper_claims", REPO / "scripts" / "paper_claims.py")
@@ -151,13 +148,10 @@ def test_the_22_statements_are_well_formed():
 @pytest.fixture(scope="module")
 def fixed_run():
     """Both grids, both modes, on the calibration stored in tests/data (it does not move)."""
-    from exotendon.calibration.results import Calibration
     from exotendon.stiffness_sweep import sweep
+    from tests.stored_calibration import stored_sweep_calibration
 
-    data = REPO / "tests" / "data"
-    cal = Calibration.load(data / "sweep_calibration.json")
-    ts = json.loads((data / "sweep_calibration_timeseries.json").read_text())
-    cal = dataclasses.replace(cal, timeseries=xr.Dataset({k: (("muscle", "cycle"), v) for k, v in ts.items()}))
+    cal = stored_sweep_calibration()
     coarse = {m: sweep(cal, J, redistribution=m) for m in pc.MODES}
     fine = {m: sweep(cal, J1, redistribution=m) for m in pc.MODES}
     return pc.Run("subject", cal, coarse, fine)

@@ -21,30 +21,23 @@ and works through the stiffness rows in blocks. None of that may change a bit:
 from __future__ import annotations
 
 import dataclasses
-import json
-from pathlib import Path
 
 import numpy as np
 import pytest
-import xarray as xr
 
 from exotendon import _sweep_jit, _sweep_kernel
-from exotendon.calibration.results import Calibration
 from exotendon.muscle import ACTIVE_MULTIPLIER_FLOOR
 from exotendon.redistribution import UNMET
 from exotendon.spring import LinearTorsionalSpring
+from tests.stored_calibration import stored_sweep_calibration
 
-DATA = Path(__file__).resolve().parents[1] / "data"
 FIELDS = ("activation", "tendon_length", "fiber_length", "fiber_velocity", "fiber_power", "mtu_power",
           "metabolic_power")
 
 
 @pytest.fixture(scope="module")
 def model():
-    cal = Calibration.load(DATA / "sweep_calibration.json")
-    ts = json.loads((DATA / "sweep_calibration_timeseries.json").read_text())
-    stored = xr.Dataset({k: (("muscle", "cycle"), v) for k, v in ts.items()})
-    return _sweep_kernel.sweep_model(dataclasses.replace(cal, timeseries=stored))
+    return _sweep_kernel.sweep_model(stored_sweep_calibration())
 
 
 def spring_moments(model, grid):

@@ -19,30 +19,23 @@
 from __future__ import annotations
 
 import dataclasses
-import json
-from pathlib import Path
 
 import numpy as np
 import pytest
-import xarray as xr
 
 from exotendon import _qp_jit, _so_jit, _so_linear, _sweep_kernel, muscle
 from exotendon._so_jit import _A, _C, _D, _HI, _LO, _NW
 from exotendon._sweep_kernel import static_optimization_kernel, sweep_model
-from exotendon.calibration.results import Calibration
 from exotendon.curves import get_curve_set
 from exotendon.spring import LinearTorsionalSpring
+from tests.stored_calibration import stored_sweep_calibration
 
-DATA = Path(__file__).resolve().parents[1] / "data"
 M = 4
 
 
 @pytest.fixture(scope="module")
 def model():
-    cal = Calibration.load(DATA / "sweep_calibration.json")
-    ts = json.loads((DATA / "sweep_calibration_timeseries.json").read_text())
-    stored = xr.Dataset({k: (("muscle", "cycle"), v) for k, v in ts.items()})
-    return sweep_model(dataclasses.replace(cal, timeseries=stored))
+    return sweep_model(stored_sweep_calibration())
 
 
 def problems(seed: int, n: int = 400):

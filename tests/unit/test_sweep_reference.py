@@ -18,18 +18,13 @@ reproduce main dee100a's NetCDF bit for bit in seed and static-optimization mode
 
 from __future__ import annotations
 
-import dataclasses
-import json
-from pathlib import Path
-
 import numpy as np
 import pytest
 import xarray as xr
 
-from exotendon.calibration.results import Calibration
 from exotendon.stiffness_sweep import sweep
+from tests.stored_calibration import stored_sweep_calibration
 
-DATA = Path(__file__).resolve().parents[1] / "data"
 GRID = np.arange(0.0, 1001.0, 10.0)
 ENERGY_AT = [0.0, 100.0, 300.0, 600.0, 1000.0]  # N·m/rad
 RTOL = 1e-9
@@ -67,10 +62,7 @@ MODES = {"seed": {"redistribution": "seed"},
 
 @pytest.fixture(scope="module")
 def fixed_calibration():
-    cal = Calibration.load(DATA / "sweep_calibration.json")
-    ts = json.loads((DATA / "sweep_calibration_timeseries.json").read_text())
-    stored = xr.Dataset({k: (("muscle", "cycle"), v) for k, v in ts.items()})
-    return dataclasses.replace(cal, timeseries=stored)
+    return stored_sweep_calibration()
 
 
 @pytest.mark.parametrize("mode", list(MODES))
