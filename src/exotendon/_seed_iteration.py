@@ -154,7 +154,7 @@ def seed_rule(fibers: FiberPass, base_force: np.ndarray, base_moment: np.ndarray
         row_change, row_nans = np.zeros(1), np.zeros(1, dtype=np.int64)
         seed_pass(one, dirty, np.zeros((1, n)), base_moment, low, arm, template.high[None], fi, ei, float(unmet),
                   moment, shortfall, branch, empty, empty, base_force, fmax, force, True, row_change, row_nans,
-                  np.empty((4, m), dtype=np.int32), np.empty(m), 0, cert, given)
+                  np.empty((4, m + 1), dtype=np.int32)[:, :m], np.empty(m), 0, cert, given)  # 'A': SeedWorkspace
         change[s], nans[s] = row_change[0], row_nans[0]
     moved = ~(force[0] == base_force)
     slack = (moment[0], force[0], shortfall[0], branch[0], change, nans, moved, cert[0], given[0])
@@ -201,17 +201,20 @@ class SeedWorkspace:
     scratch is faulted in once)."""
 
     def __init__(self, cells: int) -> None:
-        raw = np.empty(cells * 122, dtype=np.uint8)  # 8 float64, 14 int32 and 2 uint8 per cell
+        raw = np.empty(cells * 66, dtype=np.uint8)  # 8 float64 and 2 uint8 per cell
         real = raw[:64 * cells].view(np.float64).reshape(8, cells)
-        index = raw[64 * cells:120 * cells].view(np.int32).reshape(14, cells)
+        # 14 int32 per cell, one column more than cells: the (4, ·) cell lists are always passed
+        # as column slices that are not the whole row, so the compiled stages see one layout
+        # ('A') and compile once, not also a 'C' version when a slice happens to be contiguous
+        index = np.empty((14, cells + 1), dtype=np.int32)
         self.cells = cells
         self.high, self.cos, self.fl, self.fpe, self.fv, self.values, self.vnorm, self.given = real
         # cell lists, (4, ·): flat index, muscle, sample, row
         self.moved, self.velocity, self.ever, self.visited = index[0:4], index[4:8], index[8:12], index[12]
         self.stamp = index[13]
         self.stamp.fill(0)
-        self.flags = raw[120 * cells:121 * cells]
-        self.cert = raw[121 * cells:].view(np.bool_)  # the rule's certificates (SeedState)
+        self.flags = raw[64 * cells:65 * cells]
+        self.cert = raw[65 * cells:].view(np.bool_)  # the rule's certificates (SeedState)
         # stamps of a velocity pass; increasing over the blocks, so a block never sees an earlier one's
         self.iteration = 0
         block = min(BLOCK_CELLS, cells)

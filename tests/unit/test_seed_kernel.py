@@ -272,3 +272,35 @@ def test_kernel_is_the_dense_iteration_with_seven_muscles(model):
     assert got["iterations"] == want["iterations"]
     for key in ("force", "moment", "shortfall", "branch", "residual"):
         np.testing.assert_array_equal(got[key], want[key], err_msg=key)
+
+
+_ONE_SIGNATURE_PROBE = """
+import numpy as np
+from exotendon import _seed_jit, _sweep_jit, _sweep_kernel
+from exotendon.spring import LinearTorsionalSpring
+from tests.stored_calibration import stored_sweep_calibration
+model = _sweep_kernel.sweep_model(stored_sweep_calibration())
+for k in (2, 101, 1001):  # one block, several blocks, a last block shorter than the others
+    m_j = np.asarray(LinearTorsionalSpring().moment(model.hip, np.linspace(0.0, 1000.0, k)), dtype=float)
+    _sweep_kernel.seed_kernel(model, m_j)
+many = {f"{mod.__name__}.{name}": len(f.signatures) for mod in (_seed_jit, _sweep_jit)
+        for name, f in vars(mod).items() if hasattr(f, "signatures") and len(f.signatures) > 1}
+print(many)
+"""
+
+
+def test_every_compiled_seed_stage_compiles_once_for_every_grid():
+    """Regression (issue 13, cold run): a (4, ·) cell list passed as a column slice is C-contiguous
+    only when the slice is the whole row, so the stages compiled a 'C' and an 'A' version, 6.4 s
+    more of a cold ``exotendon run``. SeedWorkspace's lists are one column wider: one version.
+    In a fresh process (the suite's other tests may call the stages with other layouts)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    out = subprocess.run([sys.executable, "-c", _ONE_SIGNATURE_PROBE], cwd=root, capture_output=True, text=True,
+                         env={**os.environ, "PYTHONPATH": f"{root / 'src'}:{root}"})
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "{}", out.stdout
