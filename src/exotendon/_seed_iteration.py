@@ -46,8 +46,8 @@ from . import _seed_jit as _jit
 from ._fiber_jit import FiberPass, FiberState
 from ._sweep_jit import seed_pass
 
-__all__ = ["BLOCK_CELLS", "SeedTemplate", "SeedRule", "seed_rule", "SeedOutputs", "SeedWorkspace", "WorkspaceSlot",
-           "SeedState"]
+__all__ = ["BLOCK_CELLS", "SeedTemplate", "SeedRule", "seed_rule", "SeedOutputs", "SeedWorkspace", "cell_lists",
+           "WorkspaceSlot", "SeedState"]
 
 #: Cells per block of the curve evaluations (2¹⁵: the block buffers stay in the 2nd-level cache).
 BLOCK_CELLS = 2 ** 15
@@ -154,7 +154,7 @@ def seed_rule(fibers: FiberPass, base_force: np.ndarray, base_moment: np.ndarray
         row_change, row_nans = np.zeros(1), np.zeros(1, dtype=np.int64)
         seed_pass(one, dirty, np.zeros((1, n)), base_moment, low, arm, template.high[None], fi, ei, float(unmet),
                   moment, shortfall, branch, empty, empty, base_force, fmax, force, True, row_change, row_nans,
-                  np.empty((4, m + 1), dtype=np.int32)[:, :m], np.empty(m), 0, cert, given)  # 'A': SeedWorkspace
+                  cell_lists(4, m), np.empty(m), 0, cert, given)
         change[s], nans[s] = row_change[0], row_nans[0]
     moved = ~(force[0] == base_force)
     slack = (moment[0], force[0], shortfall[0], branch[0], change, nans, moved, cert[0], given[0])
@@ -195,18 +195,30 @@ class SeedOutputs:
                            feasible=self.feasible[r0:r1], change=self.change[r0:r1])
 
 
+def cell_lists(rows: int, cells: int) -> np.ndarray:
+    """``rows`` int32 cell lists of ``cells`` entries, (rows, cells), as the column slice of a
+    (rows, cells + 1) array. Every column slice ``[:, :size]`` of it is then non-contiguous, so
+    the compiled stages always see one layout ('A') and compile once: a list that happened to be
+    a whole C-contiguous row compiled each stage a second time (6.4 s of a cold run).
+
+    Examples
+    --------
+    >>> lists = cell_lists(4, 10)
+    >>> lists.shape, lists[:, :10].flags.c_contiguous, lists[0].flags.c_contiguous
+    ((4, 10), False, True)
+    """
+    return np.empty((rows, cells + 1), dtype=np.int32)[:, :cells]
+
+
 class SeedWorkspace:
-    """The per-cell scratch of the seed iteration for up to ``cells`` cells (K·M·N < 2³¹): one
-    allocation, reused by every block of rows of a kernel call (the blocks stay in cache and the
-    scratch is faulted in once)."""
+    """The per-cell scratch of the seed iteration for up to ``cells`` cells (K·M·N < 2³¹): two
+    allocations (the values, and the :func:`cell_lists`), reused by every block of rows of a kernel
+    call (the blocks stay in cache and the scratch is faulted in once)."""
 
     def __init__(self, cells: int) -> None:
         raw = np.empty(cells * 66, dtype=np.uint8)  # 8 float64 and 2 uint8 per cell
         real = raw[:64 * cells].view(np.float64).reshape(8, cells)
-        # 14 int32 per cell, one column more than cells: the (4, ·) cell lists are always passed
-        # as column slices that are not the whole row, so the compiled stages see one layout
-        # ('A') and compile once, not also a 'C' version when a slice happens to be contiguous
-        index = np.empty((14, cells + 1), dtype=np.int32)
+        index = cell_lists(14, cells)  # 14 int32 per cell
         self.cells = cells
         self.high, self.cos, self.fl, self.fpe, self.fv, self.values, self.vnorm, self.given = real
         # cell lists, (4, ·): flat index, muscle, sample, row

@@ -223,18 +223,17 @@ def knee_warm(ws, m, b1, b2, l1, l2):
 @njit(**_J)
 def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, problem, lam, out, block_ap,
                next_rows, n_next, pin_j, store):
-    """One fixed-point iteration of rows ``rows[j0:j1]``. With ``block`` = (A, P, L_T, L_M, cos α,
-    f_L, f_PE) of the rows' new linearization, cell c (row-major over (row, muscle)) at place
-    ``where[c]``, or at −1 − ``where[c]`` of ``zero`` (7, N · M) (``settings[6]`` true; A, P
-    copied into ``block_ap`` (2, rows, M)): the residual and the stall bookkeeping
-    (``consistency_check``); rows stalled with residual >
-    tolerance and not yet pinned are left alone, their block index written to ``pin_j``; the
-    rows iterated on are appended to ``next_rows`` from ``n_next``; the others' fiber state (the
-    last five of ``block``) is kept in ``store`` (5, S, M) (if not empty): the state at
-    their final forces. Otherwise every row is iterated on with ``block_ap`` (2, rows, M) as its
-    new linearization. For each (``settings[4]`` true: not the last iteration) the relaxed
-    update and its QP, warm from ``lam`` (S, 2) (updated), else by ``qp_row``
-    (``relax_and_solve``). Returns (n_next, number to pin).
+    """One fixed-point iteration of rows ``rows[j0:j1]``. With ``block`` = (A, P, L_T, L_M, cos α, f_L,
+    f_PE) of the rows' new linearization, cell c (row-major over (row, muscle)) at place
+    ``where[c]``, or at −1 − ``where[c]`` of ``zero`` (7, N · M) (``settings[6]`` true; A, P copied
+    into ``block_ap`` (2, rows, M)): the residual and the stall bookkeeping (the former
+    ``consistency_check``); rows stalled with residual > tolerance and not yet pinned are left
+    alone, their block index written to ``pin_j``; the rows iterated on are appended to
+    ``next_rows`` from ``n_next``; the others' fiber state (the last five of ``block``) is kept in
+    ``store`` (5, S, M) (if not empty): the state at their final forces. Otherwise every row is
+    iterated on with ``block_ap`` (2, rows, M) as its new linearization. For each (``settings[4]``
+    true: not the last iteration) the relaxed update and its QP, warm from ``lam`` (S, 2) (updated),
+    else by ``qp_row`` (the former ``relax_and_solve``). Returns (n_next, number to pin).
 
     One flat loop on purpose: a call that passes arrays costs two atomic reference-count
     updates per array, more than the arithmetic of a row.
@@ -299,7 +298,7 @@ def step_block(rows, j0, j1, block, where, zero, state, bookkeeping, settings, p
             n_next += 1
         if not solve_now:
             continue
-        # relax_and_solve: the under-relaxed linearization, the pinned muscles held, then the
+        # as the former relax_and_solve: the under-relaxed linearization, the pinned muscles held, then the
         # row's QP as qp_row loads it (one loop: each muscle's arithmetic in the same order)
         s = sample[row]
         sp = 0.0
