@@ -46,7 +46,7 @@ import numpy as np
 from numba import njit
 
 from ._curve_blocks import curve_blocks
-from ._jit_scalars import hypot_exact, slack
+from ._jit_scalars import fiber_at, slack
 from ._so_linear import SampleLinearization
 from .curves import TENDON_STRAIN_AT_ONE_NORM_FORCE
 from .muscle import ACTIVE_MULTIPLIER_FLOOR, MIN_FIBER_PROJECTION
@@ -111,10 +111,7 @@ def _geometry(strain_c, nrows, compliant, lmt, ls, l0, height, strain_scale, lt_
                     lt = ls[i] * (1.0 + strain_c[c] / strain_scale[i])
                 else:
                     lt = ls[i]
-                x = lmt[i, s] - lt
-                if x < x_min:
-                    x = x_min
-                lm = hypot_exact(x, height[i])
+                x, lm = fiber_at(lmt[i, s] - lt, x_min, height[i])
                 lt_b[c] = lt
                 lm_b[c] = lm
                 cos_b[c] = x / lm

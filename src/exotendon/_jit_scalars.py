@@ -7,6 +7,8 @@ Examples
 --------
 >>> slack(-2.0), slack(3.0), hypot_exact(-0.3, 0.0), hypot_exact(3.0, 4.0)
 (0.0, 3.0, 0.3, 5.0)
+>>> fiber_at(0.03, 0.001, 0.04), fiber_at(-0.01, 0.001, 0.0)
+((0.03, 0.05), (0.001, 0.001))
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import math
 
 from numba import njit
 
-__all__ = ["slack", "hypot_exact"]
+__all__ = ["slack", "hypot_exact", "fiber_at"]
 
 _J = dict(cache=True, error_model="numpy")
 
@@ -31,3 +33,14 @@ def slack(x):
 def hypot_exact(x, h):
     """``np.hypot(x, h)`` (the same bits): |x| exactly where h = 0 (no pennation)."""
     return abs(x) if h == 0.0 else math.hypot(x, h)
+
+
+@njit(inline="always", **_J)
+def fiber_at(x, x_min, height):
+    """The fiber's projection along the tendon ``x`` [m] (L_MT − L_T) clamped at ``x_min``
+    (``MIN_FIBER_PROJECTION`` l0; NaN stays NaN) and the fiber length sqrt(x² + h²) at pennation
+    height ``height`` [m]: ``(x, L_M)``, as :func:`exotendon.muscle.inverse_dynamics` computes
+    them (the same bits)."""
+    if x < x_min:
+        x = x_min
+    return x, hypot_exact(x, height)

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from ._jit_scalars import hypot_exact
+from ._jit_scalars import fiber_at
 from ._jit_scalars import slack as nonnegative  # slack_fill's argument is named slack
 
 from .muscle import ACTIVE_MULTIPLIER_FLOOR, MIN_FIBER_PROJECTION
@@ -112,11 +112,7 @@ def moved_geometry(cells, mus, aux, c0, c1, strain_c, compliant, lmt, ls, l0, he
     for c in range(c0, c1):
         cell, i, s = cells[c], mus[c], aux[c]
         lt = ls[i] * (1.0 + strain_c[c - c0] / strain_scale[i]) if compliant else ls[i]
-        x = lmt[i, s] - lt
-        x_min = MIN_FIBER_PROJECTION * l0[i]
-        if x < x_min:
-            x = x_min
-        lm = hypot_exact(x, height[i])
+        x, lm = fiber_at(lmt[i, s] - lt, MIN_FIBER_PROJECTION * l0[i], height[i])
         lt_all[cell] = lt
         lm_all[cell] = lm
         cos_all[cell] = x / lm
