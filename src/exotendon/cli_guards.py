@@ -55,12 +55,14 @@ def signals_interrupt() -> Iterator[None]:
     signal during the clean-up is ignored). Outside the main thread nothing changes.
 
     Python runs a signal handler between two bytecodes of the main thread, which may be inside a
-    finalizer (``__del__``) or a callback from C, where a raised exception cannot propagate: the
-    interpreter reports it as "Exception ignored in …" and carries on. So the signal is also
-    recorded: such an :class:`Interrupted` is not printed (``sys.unraisablehook``), and
-    :func:`raise_if_interrupted` raises it again where the run checks (each progress report, and
-    before the staged output folder is renamed), so a run stopped by a signal never writes its
-    output nor exits 0."""
+    finalizer (``__del__``) or a callback from C, where a raised exception cannot propagate (the
+    interpreter reports it as "Exception ignored in …" and carries on), or inside numba's
+    compiler, which an exception from outside can leave in a state that crashes the interpreter
+    at exit. So the signal is always recorded, and raised at once only outside those
+    (:func:`_safe_to_raise`); an :class:`Interrupted` that is swallowed anyway is not printed
+    (``sys.unraisablehook``). :func:`raise_if_interrupted` raises a recorded signal where the run
+    checks (each stage and progress report, and before the staged output folder is renamed), so a
+    run stopped by a signal never writes its output nor exits 0."""
     import signal
     import sys
     import threading
@@ -73,6 +75,8 @@ def signals_interrupt() -> Iterator[None]:
         if _PENDING["signum"] is not None:
             return
         _PENDING["signum"] = signum
+        if not _safe_to_raise(frame):  # recorded: raise_if_interrupted raises it at the next check
+            return
         raise Interrupted(signum)
 
     previous_hook = sys.unraisablehook
@@ -95,6 +99,23 @@ def signals_interrupt() -> Iterator[None]:
             signal.signal(signum, old)
         sys.unraisablehook = previous_hook
         _PENDING["signum"] = None
+
+
+#: Code the signal handler must not raise into (:func:`_safe_to_raise`): the compiler's Python
+#: side holds C-level LLVM state that an exception from outside leaves half built.
+_NO_RAISE_PATHS = ("/numba/", "/llvmlite/")
+
+
+def _safe_to_raise(frame: Any) -> bool:
+    """False when the interrupted code runs inside a finalizer (``__del__``: the exception would
+    be swallowed) or inside numba / llvmlite (a compile cut short by an exception can crash the
+    interpreter at exit); the signal is then raised at the run's next check instead."""
+    while frame is not None:
+        code = frame.f_code
+        if code.co_name == "__del__" or any(part in code.co_filename for part in _NO_RAISE_PATHS):
+            return False
+        frame = frame.f_back
+    return True
 
 
 def raise_if_interrupted() -> None:

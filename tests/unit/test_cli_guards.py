@@ -70,3 +70,19 @@ def test_other_unraisable_exceptions_are_still_reported(capsys):
     finally:
         sys.unraisablehook = previous
     assert seen == [ValueError]
+
+
+def test_a_signal_inside_the_compiler_is_raised_after_it_not_into_it():
+    """A signal while numba compiles (code under a ``/numba/`` path) is not raised there (an
+    exception cut into the compiler can leave LLVM state that crashes the interpreter at exit,
+    seen once as exit −11 after the right message): the code runs to its end, and the run stops
+    at its next check."""
+    namespace: dict = {}
+    exec(compile("import signal\ndef compile_step(signum):\n    signal.raise_signal(signum)\n    return 'done'\n",
+                 "/site-packages/numba/core/fake_compiler.py", "exec"), namespace)
+    returned = []
+    with pytest.raises(Interrupted) as stop:
+        with signals_interrupt():
+            returned.append(namespace["compile_step"](signal.SIGTERM))  # not interrupted inside
+            raise_if_interrupted()
+    assert returned == ["done"] and stop.value.signum == signal.SIGTERM
