@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from .._fields import check_fields, integer, quantity
+from .._fields import check_fields, choice, integer, quantity
 from ..errors import ParameterError
 from ..numerics import periodic_derivative
 from .export import build_model, spec_from_calibration
@@ -57,6 +57,8 @@ FORCE_BOUND_PERCENT = 5.0
 #: literature value: a numerical floor; it adds at most 1e-3 F_max f_L f_V of active force
 #: (0.01 gave rectus femoris force errors of 10 % of its small peak at J*).
 MIN_ACTIVATION = 1e-3
+#: :attr:`ForwardOptions.integrator` → the name of OpenSim's ``Manager.IntegratorMethod``.
+INTEGRATORS = {"cpodes": "CPodes", "runge_kutta_merson": "RungeKuttaMerson"}
 
 
 @dataclass(frozen=True)
@@ -73,8 +75,15 @@ class ForwardOptions:
         ζ [1].
     substeps : int
         Integration intervals per sample of the cycle (the feedback is held over each).
+    integrator : str
+        OpenSim ``Manager`` method: ``"cpodes"`` (default; implicit, variable-order BDF, Simbody's
+        CPodes) or ``"runge_kutta_merson"`` (explicit; the Manager's default). The muscles'
+        tendon-force dynamics are stiff where an activation sits at :data:`MIN_ACTIVATION`
+        (f_V is inverted through a f_L): the explicit method is held there to steps of ~2 µs by
+        its stability, not its accuracy (37 000 steps per cycle on the default cycle, 7 CPU-s;
+        CPodes at accuracy 1e-8: 7 100 steps, 0.9 CPU-s; docs/opensim.md).
     accuracy : float
-        Integrator accuracy of OpenSim's Manager (Runge-Kutta-Merson).
+        Integrator accuracy of OpenSim's Manager.
 
     Examples
     --------
@@ -85,7 +94,8 @@ class ForwardOptions:
     natural_frequency: float = quantity("rad/s", 1.0, 200.0, "feedback natural frequency", default=20.0)
     damping_ratio: float = quantity("1", 0.1, 5.0, "feedback damping ratio", default=1.0)
     substeps: int = integer(1, 20, "integration intervals per sample", default=2)
-    accuracy: float = quantity("1", 1e-10, 1e-2, "integrator accuracy", default=1e-6)
+    integrator: str = choice(tuple(INTEGRATORS), "cpodes", "OpenSim Manager integration method")
+    accuracy: float = quantity("1", 1e-10, 1e-2, "integrator accuracy", default=1e-8)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -235,6 +245,7 @@ def forward_simulation(calibration: Any, sweep: xr.Dataset, stiffness: float = 0
     kp = inertia * opts.natural_frequency ** 2
     kd = 2.0 * opts.damping_ratio * inertia * opts.natural_frequency
     hip, knee = _coordinates(model)
+    method = getattr(osim.Manager, f"IntegratorMethod_{INTEGRATORS[opts.integrator]}")
     n, sub = time.shape[0], int(opts.substeps)
     dt = (time[1] - time[0]) / sub
     out_q, out_f, out_fb = np.empty((2, n)), np.empty((len(muscles), n)), np.empty((2, n))
@@ -254,6 +265,7 @@ def forward_simulation(calibration: Any, sweep: xr.Dataset, stiffness: float = 0
             out_q[:, i], out_fb[:, i] = now, tau_fb
             out_f[:, i] = [m.getTendonForce(state) for m in muscles]
         manager = osim.Manager(model)
+        manager.setIntegratorMethod(method)
         manager.setIntegratorAccuracy(float(opts.accuracy))
         state.setTime(float(t_fine[step]))
         manager.initialize(state)
@@ -304,7 +316,8 @@ def forward_simulation(calibration: Any, sweep: xr.Dataset, stiffness: float = 0
         coords={"muscle": list(spec.names), "cycle": sweep["cycle"], "time": ("cycle", time)},
         attrs={"stiffness": float(stiffness), "feedback_gains": str({"kp": kp.tolist(), "kd": kd.tolist()}),
                "curves_exported": "degroote2016", "curves_calibrated": str(sweep.attrs.get("curves", "")),
-               "natural_frequency": opts.natural_frequency, "damping_ratio": opts.damping_ratio},
+               "natural_frequency": opts.natural_frequency, "damping_ratio": opts.damping_ratio,
+               "integrator": opts.integrator, "integrator_accuracy": opts.accuracy},
     )
 
 
