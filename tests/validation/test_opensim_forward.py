@@ -97,6 +97,19 @@ def test_opensim_muscles_supply_what_exotendons_muscles_supply(run):
     assert float(np.abs(run["hip_muscle_moment"] + run["spring_moment"] - supplied).max()) < 0.05 * peak
 
 
+def test_the_run_records_its_integrator_and_refuses_unknown_ones(run):
+    """The default integration is CPodes at 1e-8 (docs/opensim.md, 'Why CPodes'), recorded in the
+    run's attrs; an unknown method is a ParameterError before anything is integrated."""
+    from exotendon.errors import ParameterError
+
+    assert (run.attrs["integrator"], run.attrs["integrator_accuracy"]) == ("cpodes", 1e-8)
+    assert set(forward.INTEGRATORS) == {"cpodes", "runge_kutta_merson"}
+    for name, method in forward.INTEGRATORS.items():  # each choice names a Manager method of OpenSim 4.6
+        assert isinstance(getattr(osim.Manager, f"IntegratorMethod_{method}"), int), name
+    with pytest.raises(ParameterError, match="integrator"):
+        forward.ForwardOptions(integrator="euler")
+
+
 def test_halved_activations_fail_the_checks(calibration, states):
     """Control: OpenSim driven by half of exotendon's activations misses the forces by far more
     than 5 % and the feedback has to carry a large share of the hip moment."""
@@ -112,7 +125,7 @@ def test_verify_opensim_command_writes_its_outputs(calibration, states, run, tmp
     # The command simulates J = 30 on the saved calibration: the same run as ``run`` (the same
     # calibration after its JSON round trip, the same sweep row at 30 N·m/rad). Its
     # forward_simulation call is given ``run`` where its inputs are bit-identical to ``run``'s
-    # (forward_inputs) instead of integrating the same ~10 CPU-s cycle a second time; any other
+    # (forward_inputs) instead of integrating the same ~1 CPU-s cycle a second time; any other
     # call integrates as usual. Everything else of the command runs as it is.
     shared = {forward_inputs(calibration, states, STIFFNESS): run}
     real = forward.forward_simulation

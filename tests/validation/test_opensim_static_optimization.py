@@ -94,6 +94,15 @@ def ours(calibration):
 #:
 #: So the comparisons are the same, and as strict, as with 200.
 THEIRS_MAX_ITERATIONS = 100
+#: IPOPT iteration limit of the knee-balance runs (issue 9): 50. Measured 2026-12-16 against 100
+#: (OpenSim 4.6, both anatomies, J = 0, 200, 600): on the paper's model every variable is
+#: bit-identical; on the subject's anatomy the runs differ only at samples where our
+#: knee-balance QP is infeasible (activations, forces, reserves and the failed flags at 36 of
+#: them), which that test does not compare (for the subject it compares forces, reserves and the
+#: knee balance only where our QP is feasible; for the paper's model the balance at every
+#: sample, bit-identical). So the comparison is the same, and as strict, as with 100 (and 200);
+#: ~0.6 CPU-s less. Not lower: at 30 one paper-model sample changes.
+THEIRS_KNEE_BALANCE_MAX_ITERATIONS = 50
 
 
 @pytest.fixture(scope="module")
@@ -127,7 +136,7 @@ def test_knee_balance_mode_matches_opensim_where_feasible(calibration, tmp_path,
     ours_k = sweep(calibration, np.array(STIFFNESS), redistribution="static_optimization",
                    knee_balance=True)
     theirs_k = oi.opensim_stiffness_sweep(calibration, STIFFNESS, knee_balance=True,
-                                          directory=tmp_path, max_iterations=THEIRS_MAX_ITERATIONS)
+                                          directory=tmp_path, max_iterations=THEIRS_KNEE_BALANCE_MAX_ITERATIONS)
     feasible = ours_k["feasible"].values
     assert feasible.mean() > MIN_KNEE_BALANCE_FEASIBLE[calibration.settings.anatomy]
     f_ours = ours_k["mtu_force"].transpose("stiffness", "muscle", "cycle").values
