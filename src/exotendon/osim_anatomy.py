@@ -165,6 +165,7 @@ class _Model:
         self.coupled = [(cset.get(dep), fn) for dep, fn in coupled]
         self.assemble = self._needs_assembly()
         self.muscles = {p: self.model.getMuscles().get(p) for ps in self.parts.values() for p in ps}
+        self.knee_free = self._knee_free_parts()
         self._check_signs()
 
     # -- set-up ----------------------------------------------------------------------------
@@ -250,6 +251,51 @@ class _Model:
             others += 1
         return others > len(self.coupled)
 
+    def _knee_free_parts(self) -> frozenset[str]:
+        """The parts whose knee moment arm is zero by the model's structure, not by its numbers.
+
+        A part qualifies when every point and wrap object of its path sits on a body outside the
+        subtrees below the joints of the knee coordinate and of the coordinates coupled to it
+        (the patella), its path has no ``MovingPathPoint`` and no ``ConditionalPathPoint`` on
+        those coordinates, and no other constraint needs assembly. Then the generalized force of
+        a unit tension (OpenSim's ``MomentArmSolver``: J^T F, tip to base) is exactly zero at the
+        knee and the coupled coordinates, and so is ``computeMomentArm`` (verified bit for bit on
+        both shared models, issue 9): :meth:`sample` writes 0 for them instead of asking OpenSim,
+        whose call is the cost of sampling (a copy of the state realized to Velocity each).
+        """
+        if self.assemble:
+            return frozenset()
+        osim = self.osim
+        joints = self.model.getJointSet()
+        children: dict[str, list[str]] = {}
+        for i in range(joints.getSize()):
+            j = joints.get(i)
+            children.setdefault(j.getParentFrame().findBaseFrame().getName(), []).append(
+                j.getChildFrame().findBaseFrame().getName())
+        knee_like = [self.knee, *(dep for dep, _ in self.coupled)]
+        below, stack = set(), [c.getJoint().getChildFrame().findBaseFrame().getName() for c in knee_like]
+        while stack:
+            body = stack.pop()
+            if body not in below:
+                below.add(body)
+                stack += children.get(body, [])
+        knee_names = {c.getName() for c in knee_like}
+        free = set()
+        for name, muscle in self.muscles.items():
+            path = osim.GeometryPath.safeDownCast(muscle.getPath())
+            if path is None:  # not a point-based path: ask OpenSim
+                continue
+            points, wraps = path.getPathPointSet(), path.getWrapSet()
+            bodies = {points.get(i).getParentFrame().findBaseFrame().getName() for i in range(points.getSize())}
+            bodies |= {wraps.get(i).getWrapObject().getFrame().findBaseFrame().getName() for i in range(wraps.getSize())}
+            moving = any(osim.MovingPathPoint.safeDownCast(points.get(i)) is not None for i in range(points.getSize()))
+            conditional = {osim.ConditionalPathPoint.safeDownCast(points.get(i)).getSocket("coordinate")
+                           .getConnecteePath().rsplit("/", 1)[-1] for i in range(points.getSize())
+                           if osim.ConditionalPathPoint.safeDownCast(points.get(i)) is not None}
+            if not (bodies & below) and not moving and not (conditional & knee_names):
+                free.add(name)
+        return frozenset(free)
+
     def _check_signs(self) -> None:
         hip_ = self._lengths(np.array([0.0, 30 * _DEG]), np.zeros(2))
         knee_ = self._lengths(np.full(2, 20 * _DEG), np.array([0.0, 60 * _DEG]))
@@ -288,7 +334,8 @@ class _Model:
                 path = m.getGeometryPath()
                 tables["L"][p][n] = m.getLength(self.state)
                 tables["h"][p][n] = path.computeMomentArm(self.state, self.hip)
-                tables["k"][p][n] = self.knee_sign * path.computeMomentArm(self.state, self.knee)
+                arm = 0.0 if p in self.knee_free else path.computeMomentArm(self.state, self.knee)
+                tables["k"][p][n] = self.knee_sign * arm
         fmax = {p: m.getMaxIsometricForce() for p, m in self.muscles.items()}
         return OsimPathSamples(hip, knee, dict(self.parts), fmax, tables["L"], tables["h"], tables["k"])
 

@@ -126,6 +126,27 @@ def test_fast_sampler_equals_opensim_assembly(osim, subject):
             np.testing.assert_allclose(mine, theirs, rtol=0, atol=1e-6)
 
 
+def test_muscles_that_do_not_cross_the_knee_have_exactly_zero_knee_moment_arms(osim, subject):
+    """The sampler does not ask OpenSim for the knee moment arm of a part whose path cannot
+    reach the knee (osim_anatomy, ``_knee_free_parts``: every point and wrap object on the pelvis
+    or femur side of the knee and patella joints): it writes 0. OpenSim's own computeMomentArm
+    is exactly 0 there too (the reference here asks it), and the knee-crossing muscles are
+    asked and are not 0."""
+    from exotendon.osim_anatomy import sample_osim_paths
+
+    name, path, sign, parts = subject
+    ref = _reference(osim, path, sign, parts, POSES)
+    hip, knee = (np.array(v) * DEG for v in zip(*POSES))
+    samples = sample_osim_paths(path, hip, knee)
+    for muscle in ("iliopsoas", "gluteus_maximus"):
+        assert np.all(ref[muscle][2] == 0.0), (name, muscle, ref[muscle][2])
+        for part in parts[muscle]:
+            assert np.all(samples.knee_moment_arm[part] == 0.0), (name, part)
+    for muscle in ("rectus_femoris", "hamstrings"):
+        assert np.all(np.abs(ref[muscle][2]) > 1e-3), (name, muscle)
+        np.testing.assert_allclose(samples.lumped(muscle)[2], ref[muscle][2], rtol=0, atol=1e-6)
+
+
 def test_dense_grid_of_the_walking_range(osim, subject):
     from exotendon.osim_anatomy import sample_osim_paths
 
