@@ -166,6 +166,7 @@ class _Model:
         self.assemble = self._needs_assembly()
         self.muscles = {p: self.model.getMuscles().get(p) for ps in self.parts.values() for p in ps}
         self.knee_free = self._knee_free_parts()
+        self.unit_slots = self._unit_coupling_slots()
         self._check_signs()
 
     # -- set-up ----------------------------------------------------------------------------
@@ -252,26 +253,16 @@ class _Model:
         return others > len(self.coupled)
 
     def _knee_free_parts(self) -> frozenset[str]:
-        """The parts whose knee moment arm is zero by the model's structure, not by its numbers.
-
-        A part qualifies when every point and wrap object of its path sits on a body outside the
-        subtrees below the joints of the knee coordinate and of the coordinates coupled to it
-        (the patella), its path has no ``MovingPathPoint`` and no ``ConditionalPathPoint`` on
-        those coordinates, and no other constraint needs assembly. Then the generalized force of
-        a unit tension (OpenSim's ``MomentArmSolver``: J^T F, tip to base) is exactly zero at the
-        knee and the coupled coordinates, and so is ``computeMomentArm`` (verified bit for bit on
-        both shared models, issue 9): :meth:`sample` writes 0 for them instead of asking OpenSim,
-        whose call is the cost of sampling (a copy of the state realized to Velocity each).
-        """
+        """Parts whose knee moment arm is 0 by the model's structure: every path point and wrap
+        object on a body outside the subtrees below the knee's and its couplers' joints, no
+        ``MovingPathPoint``, no ``ConditionalPathPoint`` on those coordinates, no assembly. J^T F
+        of a unit tension (``MomentArmSolver``) is then exactly 0 there: :meth:`sample` writes 0
+        instead of asking OpenSim (bit for bit the same on both shared models, issue 9)."""
         if self.assemble:
             return frozenset()
-        osim = self.osim
-        joints = self.model.getJointSet()
-        children: dict[str, list[str]] = {}
-        for i in range(joints.getSize()):
-            j = joints.get(i)
-            children.setdefault(j.getParentFrame().findBaseFrame().getName(), []).append(
-                j.getChildFrame().findBaseFrame().getName())
+        osim, joints, children = self.osim, self.model.getJointSet(), {}
+        for j in (joints.get(i) for i in range(joints.getSize())):
+            children.setdefault(j.getParentFrame().findBaseFrame().getName(), []).append(j.getChildFrame().findBaseFrame().getName())
         knee_like = [self.knee, *(dep for dep, _ in self.coupled)]
         below, stack = set(), [c.getJoint().getChildFrame().findBaseFrame().getName() for c in knee_like]
         while stack:
@@ -279,22 +270,76 @@ class _Model:
             if body not in below:
                 below.add(body)
                 stack += children.get(body, [])
-        knee_names = {c.getName() for c in knee_like}
-        free = set()
+        knee_names, free = {c.getName() for c in knee_like}, set()
         for name, muscle in self.muscles.items():
             path = osim.GeometryPath.safeDownCast(muscle.getPath())
             if path is None:  # not a point-based path: ask OpenSim
                 continue
             points, wraps = path.getPathPointSet(), path.getWrapSet()
-            bodies = {points.get(i).getParentFrame().findBaseFrame().getName() for i in range(points.getSize())}
+            pts = [points.get(i) for i in range(points.getSize())]
+            bodies = {p.getParentFrame().findBaseFrame().getName() for p in pts}
             bodies |= {wraps.get(i).getWrapObject().getFrame().findBaseFrame().getName() for i in range(wraps.getSize())}
-            moving = any(osim.MovingPathPoint.safeDownCast(points.get(i)) is not None for i in range(points.getSize()))
-            conditional = {osim.ConditionalPathPoint.safeDownCast(points.get(i)).getSocket("coordinate")
-                           .getConnecteePath().rsplit("/", 1)[-1] for i in range(points.getSize())
-                           if osim.ConditionalPathPoint.safeDownCast(points.get(i)) is not None}
+            moving = any(osim.MovingPathPoint.safeDownCast(p) is not None for p in pts)
+            conditional = {c.getSocket("coordinate").getConnecteePath().rsplit("/", 1)[-1] for c in
+                           (osim.ConditionalPathPoint.safeDownCast(p) for p in pts) if c is not None}
             if not (bodies & below) and not moving and not (conditional & knee_names):
                 free.add(name)
         return frozenset(free)
+
+    def _unit_coupling_slots(self) -> dict[str, int]:
+        """joint -> slot in u of the hip / knee coordinate whose moment arm :meth:`_moment_arm`
+        reads as one entry of J^T F. ``MomentArmSolver`` multiplies J^T F (+ the path's mobility
+        forces) by the coupling vector (the speeds that satisfy the constraints when only this
+        coordinate moves: a state copy realized to Velocity and projected, the cost of each
+        call); with no enforced constraint naming the coordinate and only couplers enforced, it is
+        the unit vector of the slot. Checked bit for bit against ``computeMomentArm`` at four
+        poses for every part, else that joint asks OpenSim (issue 9: hip on both shared models,
+        knee on gait2392; 7 254 calls per model identical)."""
+        cons, named = self.model.getConstraintSet(), set()
+        for i in range(cons.getSize()):
+            if not cons.get(i).get_isEnforced():
+                continue
+            cc = self.osim.CoordinateCouplerConstraint.safeDownCast(cons.get(i))
+            if cc is None:
+                return {}
+            ind = cc.getIndependentCoordinateNames()
+            named |= {ind.get(j) for j in range(ind.getSize())} | {cc.getDependentCoordinateName()}
+        self._matter, slots = self.model.getMatterSubsystem(), {}
+        for joint, coordinate in (("hip", self.hip), ("knee", self.knee)):
+            self.state.updU().setToZero()
+            coordinate.setSpeedValue(self.state, 1.0)
+            u = self.state.getU().to_numpy()
+            self.state.updU().setToZero()
+            if coordinate.getName() not in named and np.count_nonzero(u) == 1 and u.max() == 1.0:
+                slots[joint] = int(np.argmax(u))
+        bits = lambda x: np.float64(x).tobytes()  # noqa: E731
+        for joint in list(slots):
+            coordinate = self.hip if joint == "hip" else self.knee
+            for h, k in ((0.0, 0.0), (30 * _DEG, 0.0), (20 * _DEG, 60 * _DEG), (-20 * _DEG, 90 * _DEG)):
+                self._pose(h, k)
+                try:
+                    same = all(bits(self._moment_arm(m.getGeometryPath(), joint, slots))
+                               == bits(m.getGeometryPath().computeMomentArm(self.state, coordinate))
+                               for m in self.muscles.values())
+                except RuntimeError:  # e.g. a body count that is not the mobilized bodies'
+                    same = False
+                if not same:
+                    slots.pop(joint)
+                    break
+        return slots
+
+    def _moment_arm(self, path, joint: str, slots: dict[str, int] | None = None) -> float:
+        """``computeMomentArm`` of ``path`` about the hip or knee (model sign), state at Position."""
+        slots = self.unit_slots if slots is None else slots
+        if joint not in slots:
+            return path.computeMomentArm(self.state, self.hip if joint == "hip" else self.knee)
+        osim, nu = self.osim, self.state.getNU()
+        forces = osim.VectorOfSpatialVec(self.model.getBodySet().getSize() + 1,
+                                         osim.SpatialVec(osim.Vec3(0.0), osim.Vec3(0.0)))
+        mobility, generalized = osim.Vector(nu, 0.0), osim.Vector(nu, 0.0)
+        path.addInEquivalentForces(self.state, 1.0, forces, mobility)
+        self._matter.multiplyBySystemJacobianTranspose(self.state, forces, generalized)
+        return generalized.get(slots[joint]) + mobility.get(slots[joint])
 
     def _check_signs(self) -> None:
         hip_ = self._lengths(np.array([0.0, 30 * _DEG]), np.zeros(2))
@@ -333,8 +378,8 @@ class _Model:
             for p, m in self.muscles.items():
                 path = m.getGeometryPath()
                 tables["L"][p][n] = m.getLength(self.state)
-                tables["h"][p][n] = path.computeMomentArm(self.state, self.hip)
-                arm = 0.0 if p in self.knee_free else path.computeMomentArm(self.state, self.knee)
+                tables["h"][p][n] = self._moment_arm(path, "hip")
+                arm = 0.0 if p in self.knee_free else self._moment_arm(path, "knee")
                 tables["k"][p][n] = self.knee_sign * arm
         fmax = {p: m.getMaxIsometricForce() for p, m in self.muscles.items()}
         return OsimPathSamples(hip, knee, dict(self.parts), fmax, tables["L"], tables["h"], tables["k"])

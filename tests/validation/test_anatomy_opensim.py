@@ -147,6 +147,42 @@ def test_muscles_that_do_not_cross_the_knee_have_exactly_zero_knee_moment_arms(o
         np.testing.assert_allclose(samples.lumped(muscle)[2], ref[muscle][2], rtol=0, atol=1e-6)
 
 
+def test_sampled_moment_arms_are_opensims_bit_for_bit(osim, subject):
+    """The sampler asks OpenSim's computeMomentArm only where it must (osim_anatomy: a moment
+    arm about a coordinate no constraint names is read as one entry of J^T F of a unit tension;
+    a part that cannot reach the knee gets 0). At the sampler's own poses (hip and knee set, the
+    knee's couplers from their functions, no assembly) every part's moment arms are OpenSim's
+    computeMomentArm, bit for bit."""
+    from exotendon.osim_anatomy import sample_osim_paths
+
+    name, path, sign, parts = subject
+    hip_deg, knee_deg = (np.array(v) for v in zip(*POSES))
+    samples = sample_osim_paths(path, hip_deg * DEG, knee_deg * DEG)
+    model = osim.Model(str(path))
+    cs, constraints = model.getCoordinateSet(), model.getConstraintSet()
+    hip, knee = cs.get("hip_flexion_r"), cs.get("knee_angle_r")
+    couplers = []
+    for i in range(constraints.getSize()):
+        c = osim.CoordinateCouplerConstraint.safeDownCast(constraints.get(i))
+        if c is not None and c.getIndependentCoordinateNames().get(0) == "knee_angle_r":
+            couplers.append((cs.get(c.getDependentCoordinateName()), c.getFunction()))
+    for coordinate in (hip, knee, *(dep for dep, _ in couplers)):
+        coordinate.set_clamped(False)
+    state = model.initSystem()
+    bits = lambda x: np.float64(x).tobytes()  # noqa: E731
+    for n, (h, k) in enumerate(POSES):
+        hip.setValue(state, h * DEG, False)
+        knee.setValue(state, sign * k * DEG, False)
+        for dep, fn in couplers:
+            dep.setValue(state, fn.calcValue(osim.Vector(1, sign * k * DEG)), False)
+        model.realizePosition(state)
+        for part in (p for ps in parts.values() for p in ps):
+            geometry = model.getMuscles().get(part).getGeometryPath()
+            assert bits(samples.hip_moment_arm[part][n]) == bits(geometry.computeMomentArm(state, hip)), (name, part, h, k)
+            assert bits(samples.knee_moment_arm[part][n]) == bits(sign * geometry.computeMomentArm(state, knee)), (
+                name, part, h, k)
+
+
 def test_dense_grid_of_the_walking_range(osim, subject):
     from exotendon.osim_anatomy import sample_osim_paths
 
