@@ -596,3 +596,20 @@ def test_luo2022_tendon_integral_is_analytic():
     c1, k = cv.LUO2022_TENDON_SCALE, cv.LUO2022_TENDON_RATE
     np.testing.assert_allclose(cv.luo2022_tendon_force_length_integral(eps),
                                c1 * (np.expm1(k * eps) / k - eps), rtol=1e-9, atol=1e-15)
+
+
+def test_degroote2016_active_force_length_is_the_sum_of_opensims_three_terms():
+    """The value-only path (no derivative computed, issue 9's faster calibration) is the plain sum
+    b1 exp(−(l̃ − b2)² / (2 (b3 + b4 l̃)²)) of OpenSim's three terms, bit for bit with the sum the
+    derivative path also returns, including at the 2nd term's vanishing width (l̃ ≈ 0.149)."""
+    from exotendon.curves.degroote2016 import DEGROOTE2016_FL_B, _gaussian_terms
+
+    b = DEGROOTE2016_FL_B
+    x = np.concatenate([np.linspace(0.0, 2.0, 2001), [-b[1, 2] / b[1, 3]]])
+    s = b[:, 2] + b[:, 3] * x[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        terms = np.where(s == 0.0, 0.0, b[:, 0] * np.exp(-0.5 * (x[:, None] - b[:, 1]) ** 2 / s**2))
+    value = cv.degroote2016_active_force_length(x)
+    np.testing.assert_allclose(value, terms.sum(axis=1), rtol=1e-15, atol=0.0)
+    assert value.tobytes() == _gaussian_terms(x)[0].tobytes()
+    assert _gaussian_terms(x, derivative=False)[1] is None

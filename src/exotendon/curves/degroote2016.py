@@ -88,16 +88,20 @@ DEGROOTE2016_TENDON_KT = np.log((1.0 + DEGROOTE2016_TENDON_C3) / DEGROOTE2016_TE
 # degroote2016 (OpenSim DeGrooteFregly2016Muscle, active_force_width_scale = 1,
 # passive_fiber_strain_at_one_norm_force = 0.6, tendon_strain_at_one_norm_force = 0.049)
 # ---------------------------------------------------------------------------------------------
-def _gaussian_terms(x: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Sum of OpenSim's three Gaussian-like terms and of their x-derivatives."""
+def _gaussian_terms(x: FloatArray, derivative: bool = True) -> tuple[FloatArray, FloatArray | None]:
+    """Sum of OpenSim's three Gaussian-like terms and (``derivative``) of their x-derivatives;
+    without ``derivative`` the second is None and the sum the same bits (the calibration's rigid
+    force coefficients need only the value: ~1/4 of a degroote2016 calibration's CPU)."""
     b = DEGROOTE2016_FL_B
     xe = x[..., None]
     b1, b2, b3, b4 = b[:, 0], b[:, 1], b[:, 2], b[:, 3]
     s = b3 + b4 * xe  # width; the 2nd term's width vanishes at x ≈ 0.149 (< OpenSim's 0.2)
     with np.errstate(divide="ignore", invalid="ignore"):
         g = b1 * np.exp(-0.5 * (xe - b2) ** 2 / s**2)
-        dg = g * (b2 - xe) * (b3 + b2 * b4) / s**3
+        dg = g * (b2 - xe) * (b3 + b2 * b4) / s**3 if derivative else None
     g = np.where(s == 0.0, 0.0, g)
+    if dg is None:
+        return g.sum(axis=-1), None
     dg = np.where(s == 0.0, 0.0, dg)
     return g.sum(axis=-1), dg.sum(axis=-1)
 
@@ -126,7 +130,7 @@ def degroote2016_active_force_length(normalized_fiber_length: Any) -> FloatArray
     1.0
     """
     lt = as_float(normalized_fiber_length, "normalized_fiber_length")
-    return out(_gaussian_terms(lt)[0])
+    return out(_gaussian_terms(lt, derivative=False)[0])
 
 
 def degroote2016_active_force_length_derivative(normalized_fiber_length: Any) -> FloatArray:
