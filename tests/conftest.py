@@ -21,6 +21,32 @@ from pathlib import Path
 import pytest
 
 
+def _plugin_packages_not_rewritten(config: pytest.Config) -> None:
+    """Leave the assertions of the *libraries* that ship a pytest plugin alone.
+
+    pytest marks every module of a distribution that registers a ``pytest11`` entry point for
+    assertion rewriting (hypothesis, zarr; pytest-xdist): each of their modules that a test
+    process imports is then parsed, rewritten and compiled again in every process (and, where
+    bytecode is not written, in every run): ~80 hypothesis modules at collection and the zarr
+    package under the population tests, ~1.5 CPU-s per xdist worker. Their asserts are the
+    library's own, not the tests'; the tests' modules, conftest files and the plugins' entry
+    modules (``_hypothesis_pytestplugin``, ``zarr.testing``) are still rewritten. Nothing is
+    changed where pytest's rewrite hook lacks the (private) set of marked names."""
+    hook = getattr(config.pluginmanager, "rewrite_hook", None)
+    marked = getattr(hook, "_must_rewrite", None)
+    cache = getattr(hook, "_marked_for_rewrite_cache", None)
+    if not isinstance(marked, set) or not isinstance(cache, dict):
+        return
+    for package in ("hypothesis", "zarr"):
+        marked.discard(package)
+    cache.clear()
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    _plugin_packages_not_rewritten(config)
+
+
+
 def _tiny_png() -> bytes:
     """A valid 1 × 1 grey PNG."""
 

@@ -59,7 +59,7 @@ from .cli_progress import ProgressDisplay
 from .cli_verify import register as register_verify
 from .cli_options import (  # the shared options, by their names in this module
     DATA as _DATA, CONFIG as _CONFIG, OUT as _OUT, STIFF as _STIFF, REDIS as _REDIS, SEED as _SEED, QUIET as _QUIET, COORDS as _COORDS, MOMENTS as _MOMENTS, EMG as _EMG, WINDOW as _WINDOW, SIDE as _SIDE, MASS as _MASS, HEIGHT as _HEIGHT, EMG_MAP as _EMG_MAP, FORCE as _FORCE,
-    OSIM as _OSIM, ANATOMY as _ANATOMY, data_options as _data_options, model_options as _model_options,
+    OSIM as _OSIM, ANATOMY as _ANATOMY, data_options as _data_options, model_options as _model_options, click_command,
 )
 from .cli_population import POPULATION as _POPULATION, QUANTILE as _QUANTILE, ROBUST as _ROBUST, register, robust_design_command
 from .errors import ExotendonError
@@ -550,7 +550,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     from typer._click import exceptions as click_exc  # typer's vendored click
 
-    command = typer.main.get_command(app)
+    command = click_command(app)  # built once per process (cli_options)
     args = list(sys.argv[1:] if argv is None else argv)
     with warnings.catch_warnings(record=True) as caught:
         try:

@@ -13,7 +13,7 @@ from typing import Any
 
 import typer
 
-__all__ = ["DATA", "CONFIG", "OUT", "STIFF", "REDIS", "SEED", "QUIET", "COORDS", "MOMENTS", "EMG", "WINDOW", "SIDE", "MASS", "HEIGHT", "EMG_MAP", "OSIM", "ANATOMY", "FORCE", "data_options", "model_options"]
+__all__ = ["DATA", "CONFIG", "OUT", "STIFF", "REDIS", "SEED", "QUIET", "COORDS", "MOMENTS", "EMG", "WINDOW", "SIDE", "MASS", "HEIGHT", "EMG_MAP", "OSIM", "ANATOMY", "FORCE", "data_options", "model_options", "click_command"]
 
 DATA = typer.Option(None, "--data", help="Gait data file or folder (default: the built-in cycle).")
 CONFIG = typer.Option(None, "--config", help="TOML configuration (keys: docs/cli.md).")
@@ -53,3 +53,31 @@ def data_options(**values: Any) -> dict[str, tuple[str, Any]]:
     """The [data] flags given, as ``{flag: (key, value)}`` for ``with_overrides(data_options=)``."""
     return {"--" + key.replace("_", "-"): (key, value) for key, value in values.items() if value is not None}
 FORCE = typer.Option(False, "--force", help="Replace an existing output folder that exotendon wrote (it holds .exotendon-output.json).")
+
+
+#: The click command of each typer app, with the app's number of commands and groups when built.
+_BUILT: dict[int, tuple[Any, int, Any]] = {}
+
+
+def click_command(app: typer.Typer) -> Any:
+    """``typer.main.get_command(app)``, built once per app (again if commands were added since).
+
+    Building it reads every command's signature and options (~7 ms for exotendon's app), which
+    every in-process call of :func:`exotendon.cli.main` paid again; the click command itself is
+    reusable (each call parses into a new context). The callbacks are the command functions,
+    which look up the module's names when they run.
+
+    Examples
+    --------
+    >>> app = typer.Typer()
+    >>> @app.command()
+    ... def hello() -> None: ...
+    >>> click_command(app) is click_command(app)
+    True
+    """
+    size = len(app.registered_commands) + len(app.registered_groups)
+    built = _BUILT.get(id(app))
+    if built is None or built[0] is not app or built[1] != size:
+        built = (app, size, typer.main.get_command(app))
+        _BUILT[id(app)] = built
+    return built[2]
