@@ -13,7 +13,7 @@ import xarray as xr
 
 pytest.importorskip("distributed")
 
-from exotendon.cluster import ClusterSettings, open_client, run_blocks  # noqa: E402
+from exotendon.cluster import ClusterSettings, open_client, read_store, run_blocks  # noqa: E402
 from exotendon.population import PopulationSettings, run_population  # noqa: E402
 
 #: A tiny population: 2 subjects, a short calibration, a 3 × 3 map (≈ 10 CPU-s in all).
@@ -22,17 +22,39 @@ TINY = PopulationSettings(subjects=2, popsize=4, maxiter=2, stiffness_stop=40.0,
 CLUSTER = ClusterSettings(n_workers=2, retries=2)
 
 
+#: ``exotendon population --config`` of TINY, in-process (``[cluster] serial = true``).
+TINY_TOML = ("[population]\nsubjects = 2\npopsize = 4\nmaxiter = 2\nstiffness_stop = 40.0\n"
+             "stiffness_step = 20.0\nengagement_angle_stop_deg = 2.0\nengagement_angle_step_deg = 2.0\n"
+             "[cluster]\nserial = true\n")
+
+
 @pytest.fixture(scope="module")
 def cluster_client():
     with open_client(CLUSTER) as client:
         yield client
 
 
-def test_population_on_two_workers_equals_serial(tmp_path, cluster_client):
+@pytest.fixture(scope="module")
+def population_command(tmp_path_factory):
+    """``exotendon population --config tiny.toml --out pop --quiet`` (TINY, serial), run once:
+    ``(exit code, tmp folder)``; its store ``pop.zarr`` is the serial run of TINY, the reference
+    of the cluster test (the same computation as ``run_population(TINY, cluster=serial)``: the
+    store's attrs, compared there, hold the settings and the model)."""
+    from exotendon.cli import main
+
+    tmp = tmp_path_factory.mktemp("population")
+    config = tmp / "tiny.toml"
+    config.write_text(TINY_TOML)
+    return main(["population", "--config", str(config), "--out", str(tmp / "pop"), "--quiet"]), tmp
+
+
+def test_population_on_two_workers_equals_serial(tmp_path, cluster_client, population_command):
     assert len(cluster_client.scheduler_info()["workers"]) == 2
     on_cluster = run_population(TINY, store=tmp_path / "c.zarr",
                                 cluster=ClusterSettings(scheduler=cluster_client.scheduler.address))
-    serial = run_population(TINY, store=tmp_path / "s.zarr", cluster=ClusterSettings(serial=True))
+    code, folder = population_command
+    assert code == 0
+    serial = read_store(folder / "pop.zarr")  # run_population(TINY, cluster=ClusterSettings(serial=True))
     calibration_time = ["calibration_time"]
     xr.testing.assert_identical(on_cluster.drop_vars(calibration_time), serial.drop_vars(calibration_time))
     assert (on_cluster["error"].values == "").all() and on_cluster["done"].values.all()
@@ -62,19 +84,16 @@ def test_a_dead_worker_is_retried(tmp_path, cluster_client):
     assert ds["done"].values.all()
 
 
-def test_population_and_robust_design_commands(tmp_path, capsys):
+def test_population_and_robust_design_commands(tmp_path, capsys, population_command):
     import json
 
     from exotendon.cli import main
 
-    config = tmp_path / "tiny.toml"
-    config.write_text("[population]\nsubjects = 2\npopsize = 4\nmaxiter = 2\nstiffness_stop = 40.0\n"
-                      "stiffness_step = 20.0\nengagement_angle_stop_deg = 2.0\nengagement_angle_step_deg = 2.0\n"
-                      "[cluster]\nserial = true\n")
-    out = tmp_path / "pop"
-    assert main(["population", "--config", str(config), "--out", str(out), "--quiet"]) == 0
+    code, folder = population_command  # main(["population", "--config", tiny.toml, "--out", pop, "--quiet"])
+    config, out = folder / "tiny.toml", folder / "pop"
+    assert code == 0
     assert {p.name for p in out.iterdir()} >= {"population.nc", "population_summary.json", "report.html", "figures"}
-    assert (tmp_path / "pop.zarr").is_dir()  # the store stays beside the folder (a rerun resumes it)
+    assert (folder / "pop.zarr").is_dir()  # the store stays beside the folder (a rerun resumes it)
     summary = json.loads((out / "population_summary.json").read_text())
     assert summary["evaluated"] == 2 and summary["robust_design"]["subjects"] == 2
     robust = tmp_path / "robust"
@@ -89,7 +108,7 @@ def test_population_and_robust_design_commands(tmp_path, capsys):
     assert err.startswith("exotendon: error: --quantile 2") and err.count("\n") == 1
     assert not (tmp_path / "x").exists()
     assert main(["population", "--config", str(config), "--subjects", "3", "--out", str(tmp_path / "y"),
-                 "--store", str(tmp_path / "pop.zarr"), "--quiet"]) == 2  # a store of another run
+                 "--store", str(folder / "pop.zarr"), "--quiet"]) == 2  # a store of another run
     assert "another run" in capsys.readouterr().err
 
 
