@@ -116,24 +116,26 @@ def test_the_paper_variant_is_the_paper_model():
         CalibrationSettings(variant="paper", model=ModelSettings(osim="subject.osim"))
 
 
-def test_osim_is_a_model_table_path_and_needs_the_opensim_extra(tmp_path):
-    import subprocess
+def test_osim_is_a_model_table_path_and_needs_the_opensim_extra(tmp_path, monkeypatch):
     import sys
 
     from exotendon._fields import from_table
-    from exotendon.calibration import ModelSettings
+    from exotendon.calibration import ModelSettings, calibrate
+    from exotendon.gait import load_gait
 
     m = from_table(ModelSettings, {"osim": "subject.osim"}, section="model")
     assert m.osim.name == "subject.osim" and m.anatomy == "subject"
-    # without opensim, naming a model gives the install hint (a normal run never needs it)
+    # without opensim, naming a model gives the install hint (a normal run never needs it).
+    # In this process (opensim may be imported already): None in sys.modules makes every
+    # `import opensim` fail as it does where the package is not installed.
     osim = tmp_path / "subject.osim"
     osim.write_text("<OpenSimDocument/>")
-    code = ("import sys; sys.modules['opensim'] = None\n"
-            "from exotendon.gait import load_gait; from exotendon.calibration import calibrate\n"
-            "from exotendon.calibration import ModelSettings\n"
-            f"try:\n    calibrate(load_gait(), model=ModelSettings(osim={str(osim)!r}))\n"
-            "except ImportError as e:\n    print('IMPORT', e)\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    monkeypatch.setitem(sys.modules, "opensim", None)
+    out = ""
+    try:
+        calibrate(load_gait(), model=ModelSettings(osim=str(osim)))
+    except ImportError as e:
+        out = f"IMPORT {e}"
     assert "IMPORT" in out and "exotendon[opensim]" in out
 
 
