@@ -25,6 +25,14 @@ def ik_id_trial(shared_data):
     return gait
 
 
+@pytest.fixture(scope="module")
+def no_emg_calibration(ik_id_trial):
+    """``calibrate(ik_id_trial, CalibrationSettings(popsize=6, maxiter=20))`` and its
+    ``sweep(cal, [0.0, 50.0])``, computed once for the module's two tests (read-only)."""
+    cal = C.calibrate(ik_id_trial, C.CalibrationSettings(popsize=6, maxiter=20))
+    return cal, sweep(cal, [0.0, 50.0])
+
+
 def test_so_activation_meets_the_moment_within_bounds():
     rng = np.random.default_rng(0)
     c = rng.normal(size=(4, 50)) * 40.0
@@ -36,25 +44,24 @@ def test_so_activation_meets_the_moment_within_bounds():
     np.testing.assert_allclose(out, (c > 0).astype(float), atol=1e-12)
 
 
-def test_calibrate_and_sweep_without_emg(ik_id_trial):
-    cal = C.calibrate(ik_id_trial, C.CalibrationSettings(popsize=6, maxiter=20))
+def test_calibrate_and_sweep_without_emg(no_emg_calibration):
+    cal, ds = no_emg_calibration  # calibrate(ik_id_trial, popsize=6, maxiter=20), sweep(cal, [0.0, 50.0])
     m = cal.metrics
     assert m.emg_used is False and m.emg_pearson_r2 == {} and not any(m.emg_measured.values())
     assert cal.timeseries.attrs["emg_crosstalk"] == "{}"
     assert set(json.loads(cal.timeseries.test_activation.attrs["source"]).values()) == {no_emg.SO_SOURCE}
     assert m.joint_r2 > 0.9
-    ds = sweep(cal, [0.0, 50.0])
     assert np.all(np.isfinite(ds["total_metabolic_energy"].values))
     assert np.isnan(scalar_metrics(cal)["emg_pearson_r2_hamstrings"])
 
 
-def test_summary_and_report_say_no_emg_was_used(ik_id_trial, default_calibration, default_sweep):
+def test_summary_and_report_say_no_emg_was_used(no_emg_calibration, default_calibration, default_sweep):
     """Issue 11 item 3: summary.json and the report say that no EMG was used (and that it was,
     on the default cycle)."""
     from exotendon.report import build_summary, render_report
 
-    cal = C.calibrate(ik_id_trial, C.CalibrationSettings(popsize=6, maxiter=20))
-    summary = build_summary(sweep(cal, [0.0, 50.0]), metrics=cal.metrics)
+    cal, ds = no_emg_calibration  # the module's calibration of the IK + ID trial and its sweep
+    summary = build_summary(ds, metrics=cal.metrics)
     assert summary["emg_used"] is False
     assert all(v["emg_pearson_r2"] is None for v in summary["muscles"].values())
     assert "No EMG was used" in render_report(summary, {})
