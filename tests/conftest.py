@@ -9,6 +9,8 @@ default calibration and sweeps).
 - ``figures_not_drawn``: ``Figure.savefig`` writes a fixed 1 × 1 PNG instead of drawing, for tests
   about what is written where (the CLI plumbing, save_figures' choice of figures), not about the
   drawings (test_plots.py and the end-to-end tests draw real ones).
+- ``figures_drawn_small``: ``Figure.savefig`` draws for real but at 20 dpi, for tests whose point
+  includes that the figures can be drawn but that read no pixels (the end-to-end runs).
 """
 
 from __future__ import annotations
@@ -80,6 +82,35 @@ def stub_savefig(monkeypatch: pytest.MonkeyPatch) -> list[Path]:
 def figures_not_drawn(monkeypatch: pytest.MonkeyPatch) -> list[Path]:
     """``Figure.savefig`` writes :data:`TINY_PNG` (:func:`stub_savefig`) during the test."""
     return stub_savefig(monkeypatch)
+
+
+#: The resolution of :func:`figures_drawn_small` [dots per inch].
+SMALL_DPI = 20
+
+
+def draw_small(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Make ``matplotlib.figure.Figure.savefig`` draw at :data:`SMALL_DPI` instead of the dpi
+    asked for, until ``monkeypatch`` is undone (forked figure workers inherit it)."""
+    from matplotlib.figure import Figure
+
+    real = Figure.savefig
+
+    def savefig(self, fname, *args, **kwargs):
+        kwargs["dpi"] = SMALL_DPI
+        return real(self, fname, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", savefig)
+
+
+@pytest.fixture
+def figures_drawn_small(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``Figure.savefig`` draws at :data:`SMALL_DPI` during the test (:func:`draw_small`).
+
+    For tests that run the real drawing (every artist, the layout, the PNG writer) but read no
+    pixels, only which files were written: the same drawing code runs, on ~1/30 of the pixels
+    (about a quarter less CPU per figure than at the figures' 110 dpi). Tests about the pixels
+    (test_plots.py) draw at the real dpi."""
+    draw_small(monkeypatch)
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -24,7 +24,8 @@ needs_science = pytest.mark.skipif(
 
 
 @needs_science
-def test_run_on_default_data_matches_the_api(tmp_path, capsys, default_calibration):
+def test_run_on_default_data_matches_the_api(tmp_path, capsys, default_calibration, figures_drawn_small):
+    # figures_drawn_small: the run draws its figures for real, at 20 dpi (their names are checked)
     cfg_path = tmp_path / "study.toml"
     cfg_path.write_text("[sweep]\nstiffness_step = 100.0\n")  # 0 … 1000 N·m/rad, 11 values
     out = tmp_path / "exotendon-out"

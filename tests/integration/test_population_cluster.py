@@ -42,10 +42,14 @@ def population_command(tmp_path_factory):
     store's attrs, compared there, hold the settings and the model)."""
     from exotendon.cli import main
 
+    from tests.conftest import draw_small
+
     tmp = tmp_path_factory.mktemp("population")
     config = tmp / "tiny.toml"
     config.write_text(TINY_TOML)
-    return main(["population", "--config", str(config), "--out", str(tmp / "pop"), "--quiet"]), tmp
+    with pytest.MonkeyPatch.context() as mp:  # its figure drawn for real, at 20 dpi (no pixel is read)
+        draw_small(mp)
+        return main(["population", "--config", str(config), "--out", str(tmp / "pop"), "--quiet"]), tmp
 
 
 def test_population_on_two_workers_equals_serial(tmp_path, cluster_client, population_command):
@@ -84,7 +88,7 @@ def test_a_dead_worker_is_retried(tmp_path, cluster_client):
     assert ds["done"].values.all()
 
 
-def test_population_and_robust_design_commands(tmp_path, capsys, population_command):
+def test_population_and_robust_design_commands(tmp_path, capsys, population_command, figures_drawn_small):
     import json
 
     from exotendon.cli import main
@@ -112,7 +116,7 @@ def test_population_and_robust_design_commands(tmp_path, capsys, population_comm
     assert "another run" in capsys.readouterr().err
 
 
-def test_sensitivity_command(tmp_path):
+def test_sensitivity_command(tmp_path, figures_drawn_small):
     import json
 
     from exotendon.cli import main

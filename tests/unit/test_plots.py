@@ -323,7 +323,8 @@ def test_save_figures_without_timeseries_skips_figures_4_and_5(tmp_path, figures
     assert "fig06_assistance_biological_moment" in files.paths
 
 
-def test_single_stiffness_sweep_plots(tmp_path):
+def test_single_stiffness_sweep_plots(tmp_path, figures_drawn_small):
+    # drawn for real (a one-value colour scale and grid must draw), at 20 dpi: no pixel is read
     files = plots.save_figures(synthetic_sweep(stiffness=(0.0,), energy_min_at=0), None, tmp_path)
     assert len(files.paths) == 8
 
