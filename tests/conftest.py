@@ -11,6 +11,9 @@ default calibration and sweeps).
   drawings (test_plots.py and the end-to-end tests draw real ones).
 - ``figures_drawn_small``: ``Figure.savefig`` draws for real but at 20 dpi, for tests whose point
   includes that the figures can be drawn but that read no pixels (the end-to-end runs).
+- every test process (``pytest_configure``): the garbage collector runs less often
+  (:data:`GC_THRESHOLDS`), and the asserts of the libraries that ship a pytest plugin
+  (hypothesis, zarr) are not rewritten (:func:`_plugin_packages_not_rewritten`).
 """
 
 from __future__ import annotations
@@ -44,8 +47,22 @@ def _plugin_packages_not_rewritten(config: pytest.Config) -> None:
     cache.clear()
 
 
+#: The garbage collector's thresholds in the test processes (Python's default: 700, 10, 10).
+#: A test process holds a few million long-lived objects (numpy, scipy, xarray, matplotlib,
+#: numba, the collected tests), which every full collection walks again: with the default
+#: thresholds the collector took ~1.0 of 7.5 CPU-s of test_cli.py and ~1.7 of 13 of
+#: test_plots.py (measured with gc.callbacks), ~0.4 and ~0.9 with these. Only how often cyclic
+#: garbage is looked for changes (no test depends on when a reference cycle is freed; objects
+#: without cycles are still freed at once, e.g. test_cli_guards' finalizer signal).
+GC_THRESHOLDS = (50_000, 20, 20)
+
+
 def pytest_configure(config: pytest.Config) -> None:
+    import gc
+
     _plugin_packages_not_rewritten(config)
+    if gc.get_threshold() == (700, 10, 10):  # Python's default: not a threshold someone chose
+        gc.set_threshold(*GC_THRESHOLDS)
 
 
 
