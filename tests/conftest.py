@@ -9,6 +9,11 @@ default calibration and sweeps).
 - ``figures_not_drawn``: ``Figure.savefig`` writes a fixed 1 × 1 PNG instead of drawing, for tests
   about what is written where (the CLI plumbing, save_figures' choice of figures), not about the
   drawings (test_plots.py and the end-to-end tests draw real ones).
+- ``figures_drawn_small``: ``Figure.savefig`` draws for real but at 20 dpi, for tests whose point
+  includes that the figures can be drawn but that read no pixels (the end-to-end runs).
+- every test process (``pytest_configure``): the garbage collector runs less often
+  (:data:`GC_THRESHOLDS`), and the asserts of the libraries that ship a pytest plugin
+  (hypothesis, zarr) are not rewritten (:func:`_plugin_packages_not_rewritten`).
 """
 
 from __future__ import annotations
@@ -19,6 +24,46 @@ import zlib
 from pathlib import Path
 
 import pytest
+
+
+def _plugin_packages_not_rewritten(config: pytest.Config) -> None:
+    """Leave the assertions of the *libraries* that ship a pytest plugin alone.
+
+    pytest marks every module of a distribution that registers a ``pytest11`` entry point for
+    assertion rewriting (hypothesis, zarr; pytest-xdist): each of their modules that a test
+    process imports is then parsed, rewritten and compiled again in every process (and, where
+    bytecode is not written, in every run): ~80 hypothesis modules at collection and the zarr
+    package under the population tests, ~1.5 CPU-s per xdist worker. Their asserts are the
+    library's own, not the tests'; the tests' modules, conftest files and the plugins' entry
+    modules (``_hypothesis_pytestplugin``, ``zarr.testing``) are still rewritten. Nothing is
+    changed where pytest's rewrite hook lacks the (private) set of marked names."""
+    hook = getattr(config.pluginmanager, "rewrite_hook", None)
+    marked = getattr(hook, "_must_rewrite", None)
+    cache = getattr(hook, "_marked_for_rewrite_cache", None)
+    if not isinstance(marked, set) or not isinstance(cache, dict):
+        return
+    for package in ("hypothesis", "zarr"):
+        marked.discard(package)
+    cache.clear()
+
+
+#: The garbage collector's thresholds in the test processes (Python's default: 700, 10, 10).
+#: A test process holds a few million long-lived objects (numpy, scipy, xarray, matplotlib,
+#: numba, the collected tests), which every full collection walks again: with the default
+#: thresholds the collector took ~1.0 of 7.5 CPU-s of test_cli.py and ~1.7 of 13 of
+#: test_plots.py (measured with gc.callbacks), ~0.4 and ~0.9 with these. Only how often cyclic
+#: garbage is looked for changes (no test depends on when a reference cycle is freed; objects
+#: without cycles are still freed at once, e.g. test_cli_guards' finalizer signal).
+GC_THRESHOLDS = (50_000, 20, 20)
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    import gc
+
+    _plugin_packages_not_rewritten(config)
+    if gc.get_threshold() == (700, 10, 10):  # Python's default: not a threshold someone chose
+        gc.set_threshold(*GC_THRESHOLDS)
+
 
 
 def _tiny_png() -> bytes:
@@ -54,6 +99,35 @@ def stub_savefig(monkeypatch: pytest.MonkeyPatch) -> list[Path]:
 def figures_not_drawn(monkeypatch: pytest.MonkeyPatch) -> list[Path]:
     """``Figure.savefig`` writes :data:`TINY_PNG` (:func:`stub_savefig`) during the test."""
     return stub_savefig(monkeypatch)
+
+
+#: The resolution of :func:`figures_drawn_small` [dots per inch].
+SMALL_DPI = 20
+
+
+def draw_small(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Make ``matplotlib.figure.Figure.savefig`` draw at :data:`SMALL_DPI` instead of the dpi
+    asked for, until ``monkeypatch`` is undone (forked figure workers inherit it)."""
+    from matplotlib.figure import Figure
+
+    real = Figure.savefig
+
+    def savefig(self, fname, *args, **kwargs):
+        kwargs["dpi"] = SMALL_DPI
+        return real(self, fname, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", savefig)
+
+
+@pytest.fixture
+def figures_drawn_small(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``Figure.savefig`` draws at :data:`SMALL_DPI` during the test (:func:`draw_small`).
+
+    For tests that run the real drawing (every artist, the layout, the PNG writer) but read no
+    pixels, only which files were written: the same drawing code runs, on ~1/30 of the pixels
+    (about a quarter less CPU per figure than at the figures' 110 dpi). Tests about the pixels
+    (test_plots.py) draw at the real dpi."""
+    draw_small(monkeypatch)
 
 
 @pytest.fixture(scope="session", autouse=True)
