@@ -57,7 +57,7 @@ __all__ = ["FiberState", "FiberPass", "SampleLinearization", "BLOCK_CELLS"]
 #: Cells (stiffness × muscle × sample) per block: 2¹⁴ cells = 128 kB per buffer, so a block's
 #: dozen buffers stay in the 2nd-level cache (the values do not depend on it).
 BLOCK_CELLS = 2 ** 14
-_J = dict(cache=True, error_model="numpy")
+_J = dict(cache=True, error_model="numpy", nogil=True)
 
 
 def _fd4() -> np.ndarray:

@@ -19,7 +19,7 @@ from numba import njit
 
 __all__ = ["slack", "hypot_exact", "fiber_at"]
 
-_J = dict(cache=True, error_model="numpy")
+_J = dict(cache=True, error_model="numpy", nogil=True)
 
 
 @njit(inline="always", **_J)

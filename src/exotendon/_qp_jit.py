@@ -35,7 +35,7 @@ NEWTON_REGULARIZATION = 0.1
 #: step that solves the final free set exactly (round-off level), never a near miss.
 NEWTON_ACCEPT = 1e-2
 #: Compilation options of every function here: cached on disk, NumPy's floating-point error model.
-_J = dict(cache=True, error_model="numpy")
+_J = dict(cache=True, error_model="numpy", nogil=True)
 
 # rows of the scratch ``w`` (_NW, 2M) float; ``iw`` (4, M) int holds order, state, flip, parallel
 (_C, _D, _LO, _HI, _A, _GX, _GY, _ANG, _SX, _SY, _PX, _PY, _FR, _AL, _LS, _HS, _BR, _CA, _AOK, _AFB,

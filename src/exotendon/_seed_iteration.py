@@ -46,8 +46,8 @@ from . import _seed_jit as _jit
 from ._fiber_jit import FiberPass, FiberState
 from ._sweep_jit import seed_pass
 
-__all__ = ["BLOCK_CELLS", "SeedTemplate", "SeedRule", "seed_rule", "SeedOutputs", "SeedWorkspace", "cell_lists",
-           "WorkspaceSlot", "SeedState"]
+__all__ = ["BLOCK_CELLS", "SeedTemplate", "passive_floor", "SeedRule", "seed_rule", "SeedOutputs", "SeedWorkspace",
+           "cell_lists", "WorkspaceSlot", "SeedState", "iterate"]
 
 #: Cells per block of the curve evaluations (2¹⁵: the block buffers stay in the 2nd-level cache).
 BLOCK_CELLS = 2 ** 15
@@ -104,6 +104,26 @@ def _moved_list(cells: np.ndarray, m: int, n: int, force: np.ndarray, fmax: np.n
     x = force.reshape(-1) / np.repeat(fmax, n)
     lists["values"][:cells.size] = np.where((x > 0.0) | (x != x), x, 0.0)  # _seed_jit's slack: −0 → +0
     return cells.size
+
+
+def passive_floor(fibers: FiberPass, base_force: np.ndarray, bisections: int) -> np.ndarray:
+    """Each muscle's least MTU force of non-negative activation [N], (M, N).
+
+    a ≥ 0 ⇔ g(F) = F − cos α F_max f_PE(l̃(F)) ≥ 0, pointwise (the tendon sets l̃ from F; the
+    velocity only scales the active term), so the floor does not depend on J. g increases with F
+    (a longer tendon shortens the fiber and lowers its passive force), also across luo2022's
+    passive step at l̃ = 1, where it jumps. So the floor F* = min{F : g(F) ≥ 0} is found by
+    bisection (``bisections`` halvings, vectorized, from [0, max(``base_force``, 2 F_max)]),
+    keeping the side with g ≥ 0: the activation at the floor is ≥ 0 exactly, and 0 where g is
+    continuous.
+    """
+    hi = np.maximum(np.array(base_force, dtype=float), 2.0 * fibers.fmax[:, None])
+    lo = np.zeros_like(hi)
+    for _ in range(int(bisections)):
+        mid = 0.5 * (lo + hi)
+        ok = mid - fibers.passive(mid) >= 0.0
+        hi, lo = np.where(ok, mid, hi), np.where(ok, lo, mid)
+    return hi
 
 
 @dataclass(frozen=True)
@@ -234,26 +254,31 @@ class SeedWorkspace:
 
 
 class WorkspaceSlot:
-    """A model's reusable :class:`SeedWorkspace`, lent to one kernel call at a time
-    (:meth:`workspace`); pickles empty (the scratch is rebuilt on use)."""
+    """A model's reusable :class:`SeedWorkspace` s, each lent to one holder at a time
+    (:meth:`workspace`: the threads of a kernel call, or concurrent calls, each get their own);
+    at most :attr:`keep` are kept between calls; pickles empty (the scratch is rebuilt on use)."""
+
+    #: Workspaces kept between calls (one per thread of a kernel call on a few cores; 16 MB each at most).
+    keep = 4
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
-        self._kept: SeedWorkspace | None = None
+        self._free: list[SeedWorkspace] = []
 
     @contextmanager
     def workspace(self, cells: int) -> Iterator[SeedWorkspace]:
-        """The kept workspace (grown to ``cells`` cells if smaller), or a private one while another
-        call holds it."""
-        if not self._lock.acquire(blocking=False):
-            yield SeedWorkspace(cells)
-            return
+        """A kept workspace (replaced by one of ``cells`` cells if smaller), or a new one when none
+        is free; returned to the kept ones afterwards."""
+        with self._lock:
+            kept = self._free.pop() if self._free else None
+        if kept is None or kept.cells < cells:
+            kept = SeedWorkspace(cells)
         try:
-            if self._kept is None or self._kept.cells < cells:
-                self._kept = SeedWorkspace(cells)
-            yield self._kept
+            yield kept
         finally:
-            self._lock.release()
+            with self._lock:
+                if len(self._free) < self.keep:
+                    self._free.append(kept)
 
     def __getstate__(self) -> dict:
         return {}
@@ -375,3 +400,29 @@ class SeedState:
         if fme_out is not None:
             fme_out[ever[0, :count]] = fme[:count]
         return o
+
+
+def iterate(seed: SeedRule, fibers: FiberPass, m_j: np.ndarray, part: SeedOutputs, workspace: SeedWorkspace,
+            limits: tuple[int, int, float, float, float]) -> int:
+    """The seed iteration of the stiffness rows of ``part`` (spring moments ``m_j`` (K, N)) to its
+    end, on ``workspace``; ``limits`` = (most iterations, plain iterations, force tolerance [N],
+    activation tolerance, balance tolerance [N·m]) (``exotendon._sweep_kernel``'s ``SEED_*``
+    constants). Returns the number of iterations of its slowest row (the rows are independent)."""
+    max_iterations, plain, force_tolerance, tolerance, balance_tolerance = limits
+    state = SeedState(fibers, seed.template, tolerance, part, workspace)
+    engaged = np.any(m_j != 0.0, axis=-1)
+    rows, idle = np.flatnonzero(engaged), np.flatnonzero(~engaged)  # idle: J = 0 rows, the calibration
+    part.force[idle], part.moment[idle] = seed.base_force, seed.base_moment
+    iterations = 0
+    for iterations in range(1, max_iterations + 1):
+        # the bounded rule and the new forces, compiled, one pass over the rows (issue 13)
+        state.rule(rows, m_j, seed, iterations == 1)
+        if rows.size == 0:
+            break
+        in_bounds = state.evaluate(rows, iterations <= plain)
+        done = (part.change[rows] <= force_tolerance) & in_bounds
+        rows = rows[~done]
+        if rows.size == 0:
+            break
+    state.finish(part.shortfall, balance_tolerance)
+    return iterations

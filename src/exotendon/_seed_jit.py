@@ -41,7 +41,7 @@ BAD_KNOWN = 4
 #: ... and it is outside [0, 1] by more than the tolerance (or NaN).
 BAD = 8
 
-_J = dict(cache=True, error_model="numpy")
+_J = dict(cache=True, error_model="numpy", nogil=True)
 
 
 @njit(inline="always", **_J)

@@ -35,7 +35,7 @@ from .muscle import ACTIVE_MULTIPLIER_FLOOR
 
 __all__ = ["final_state"]
 
-_J = dict(cache=True, error_model="numpy")
+_J = dict(cache=True, error_model="numpy", nogil=True)
 
 
 @njit(**_J)

@@ -48,7 +48,7 @@ __all__ = ["WARM_ITERATIONS", "hip_warm", "hip_beyond", "knee_warm", "step_block
 #: Dual Newton iterations from the previous λ (hip + knee) before the cold solve takes over (a
 #: numerical choice; a converged warm Newton is exact whatever the count).
 WARM_ITERATIONS = 4
-_J = dict(cache=True, error_model="numpy")
+_J = dict(cache=True, error_model="numpy", nogil=True)
 # rows of the scratch ``ws`` (_NW, 2M): coefficients, bounds, activations, breakpoints
 _C, _D, _LO, _HI, _A, _BR, _NW = range(7)
 

@@ -53,12 +53,14 @@ from .curves import (
 )
 from .muscle import MIN_FIBER_PROJECTION
 
-__all__ = ["SampleLinearization", "FIBER_BLOCK", "BLOCK_CELLS"]
+__all__ = ["SampleLinearization", "FIBER_BLOCK", "BLOCK_CELLS", "PIN_OFFSET", "pin_step"]
 
 #: Cells (row × muscle) per block: 2¹⁴ cells = 128 kB per buffer, so a block's buffers stay in
 #: the 2nd-level cache (the values do not depend on it).
 BLOCK_CELLS = 2 ** 14
-_J = dict(cache=True, error_model="numpy")
+#: Static optimization: a fiber stalled on luo2022's passive step is pinned at l̃ = 1 − this.
+PIN_OFFSET = 1e-9
+_J = dict(cache=True, error_model="numpy", nogil=True)
 
 
 @njit(**_J)
@@ -308,3 +310,34 @@ class SampleLinearization:
 
 #: The keys of :meth:`SampleLinearization.block` that the fused step reads, in its order.
 FIBER_BLOCK = ("active", "passive", "lt", "lm", "cos", "fl", "fpe")
+
+
+def pin_step(linearize: SampleLinearization, rows: np.ndarray, force: np.ndarray, activation: np.ndarray,
+             active: np.ndarray, passive: np.ndarray, sample: np.ndarray, store: tuple) -> np.ndarray:
+    """Pin, in each of ``rows``, the muscle of largest consistency residual at the force where its
+    fiber sits at l̃ = 1 − :data:`PIN_OFFSET` (just below luo2022's passive step), with the
+    activation that the linearization there gives: a fixed point inside the jump. ``store`` =
+    (lower, upper, pin_a, pin_p) arrays (S, M), updated in place. Returns the rows pinned
+    (those where the muscle's tendon is taut there and the activation is in [0, 1])."""
+    lower, upper, pin_a, pin_p = store
+    q = linearize.lin
+    err = np.abs(force[rows] - (active * activation[rows] + passive))
+    i = np.argmax(err, axis=-1)
+    s = sample[rows]
+    l0, ls, h = q.l0[i], q.ls[i], q.height[i]
+    lm = l0 * (1.0 - PIN_OFFSET)
+    x = np.sqrt(np.maximum(lm * lm - h * h, 0.0))
+    strain = (q.lmt[s, i] - x) / ls - 1.0
+    f_pin = q.fmax[i] * q.curves.tendon_force_length(np.maximum(strain, 0.0) * q.strain_scale[i])
+    trial = np.array(force[rows])
+    trial[np.arange(rows.size), i] = f_pin
+    a_lin, p_lin = linearize.coefficients(trial, np.arange(rows.size), s,
+                                          out=(np.empty(trial.shape), np.empty(trial.shape)))
+    a_i = a_lin[np.arange(rows.size), i]
+    p_i = p_lin[np.arange(rows.size), i]
+    a_pin = np.where(a_i > 0.0, (f_pin - p_i) / np.where(a_i > 0.0, a_i, 1.0), np.nan)
+    ok = (strain > 0.0) & np.isfinite(a_pin) & (a_pin >= 0.0) & (a_pin <= 1.0)
+    r, m = rows[ok], i[ok]
+    lower[r, m] = upper[r, m] = a_pin[ok]
+    pin_a[r, m], pin_p[r, m] = a_i[ok], p_i[ok]
+    return r

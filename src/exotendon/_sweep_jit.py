@@ -80,7 +80,7 @@ def seed_pass(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, sho
         fmax, force, first, change, nans, moved_list, normalized, moved, cert, given)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def _seed_pass_unrolled(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, shortfall, branch, demand,
                         extra, base_force, fmax, force, first, change, nans, moved_list, normalized, moved, cert, given):
     """:func:`seed_pass` for :data:`UNROLLED_MUSCLES` muscles of which :data:`UNROLLED_FLEXORS` flexors."""
@@ -89,7 +89,7 @@ def _seed_pass_unrolled(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, m
     return _seed_rule(args, UNROLLED_MUSCLES, UNROLLED_FLEXORS, UNROLLED_MUSCLES - UNROLLED_FLEXORS)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def _seed_pass_any(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, shortfall, branch, demand, extra,
                    base_force, fmax, force, first, change, nans, moved_list, normalized, moved, cert, given):
     """:func:`seed_pass` for any muscle set."""
@@ -98,7 +98,7 @@ def _seed_pass_any(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment
     return _seed_rule(args, base.shape[0], fi.size, ei.size)
 
 
-@njit(inline="always", cache=True, error_model="numpy")
+@njit(inline="always", cache=True, error_model="numpy", nogil=True)
 def _seed_rule(args, n_m, nf, ne):
     """:func:`seed_pass` with ``n_m`` muscles, ``nf`` flexors and ``ne`` extensors (constants
     where inlined with constants)."""

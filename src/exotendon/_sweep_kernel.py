@@ -9,7 +9,11 @@ Used by :func:`exotendon.stiffness_sweep.sweep`, which assembles the Dataset
 from __future__ import annotations
 
 import math
+import os
+import sys
+import threading
 from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -22,7 +26,7 @@ from . import _so_final as _final
 from . import _so_jit as _so
 from . import geometry as _geometry
 from . import muscle as _muscle
-from ._so_linear import FIBER_BLOCK
+from ._so_linear import FIBER_BLOCK, PIN_OFFSET, pin_step
 from .curves import get_curve_set
 from .errors import ParameterError
 from .redistribution import UNMET
@@ -38,10 +42,13 @@ __all__ = [
     "muscle_roles",
     "SweepModel",
     "sweep_model",
-    "Reporter",
     "no_report",
     "seed_kernel",
     "static_optimization_kernel",
+    "THREAD_MIN_CELLS",
+    "usable_cores",
+    "kernel_threads",
+    "run_parts",
 ]
 
 #: Tolerance on 0 ≤ a ≤ 1 for ``feasible`` in seed mode and ``activation_out_of_bounds``
@@ -61,8 +68,6 @@ STALL_WINDOW = 5
 #: Static optimization, compliant tendon: under-relaxation factor ω of the linearization,
 #: A ← A + ω (A_new − A) (ω = 1: plain fixed point; 0.5 damps the oscillating mode).
 RELAXATION = 0.5
-#: Static optimization: a fiber stalled on luo2022's passive step is pinned at l̃ = 1 − this.
-PIN_OFFSET = 1e-9
 #: Seed mode: largest number of fixed-point iterations of the bounds (fiber state ↔ forces).
 SEED_MAX_ITERATIONS = 50
 #: Seed mode: plain (unrelaxed) iterations before the bounds are under-relaxed.
@@ -74,7 +79,11 @@ SEED_FORCE_TOLERANCE = 1e-2
 #: Seed mode: cells (stiffness × muscle × sample) per block of stiffness rows iterated together
 #: (their scratch, 122 B a cell: 16 MB, is reused by every block; the values do not depend on it).
 SEED_BLOCK_CELLS = 2 ** 17
-
+#: Fewest cells (stiffness × muscle × sample; static optimization: distinct row × muscle) per
+#: thread of a kernel call: a smaller call runs on fewer threads (a thread's part has a fixed
+#: cost, its scratch and the Python between the compiled stages, ≈ 0.1–0.3 ms; docs/sweep.md).
+THREAD_MIN_CELLS = 2 ** 14
+_ = PIN_OFFSET  # re-exported: the static optimization's pin (exotendon._so_linear.pin_step)
 
 
 @dataclass(frozen=True)
@@ -258,55 +267,94 @@ def fiber_pass(model: SweepModel) -> _fiber.FiberPass:
     return model.cache["fiber"]
 
 
-class Reporter:
-    """Turn (stage, fraction within the stage) into monotone ``progress(stage, overall)`` calls
-    (weights normalized to sum 1; completing the last stage reports exactly 1.0; a no-op
-    without a callback)."""
-
-    def __init__(self, progress: Callable[[str, float], None] | None, stages: Sequence[tuple[str, float]]) -> None:
-        if progress is not None and not callable(progress):
-            raise ParameterError(f"progress = {progress!r}; expected a callable progress(stage, fraction) or None")
-        self._progress = progress
-        total = float(sum(w for _, w in stages))
-        self._span: dict[str, tuple[float, float]] = {}
-        acc = 0.0
-        for name, weight in stages:
-            self._span[name] = (acc / total, weight / total)
-            acc += weight
-        self._final = stages[-1][0]
-        self._last = 0.0
-
-    def __call__(self, stage: str, within: float) -> None:
-        if self._progress is None:
-            return
-        within = min(max(float(within), 0.0), 1.0)
-        start, weight = self._span[stage]
-        fraction = 1.0 if (stage == self._final and within >= 1.0) else min(start + weight * within, 1.0)
-        self._last = max(self._last, fraction)
-        self._progress(stage, self._last)
-
-
 def no_report(stage: str, within: float) -> None:
     """The reporter of internal callers that show no progress."""
 
 
-def passive_floor(fibers: _fiber.FiberPass, model: SweepModel) -> np.ndarray:
-    """Each muscle's least MTU force of non-negative activation [N], (M, N).
+def usable_cores() -> int:
+    """The cores this process may run on (``os.sched_getaffinity``; else ``os.cpu_count()``)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
 
-    a ≥ 0 ⇔ g(F) = F − cos α F_max f_PE(l̃(F)) ≥ 0, pointwise (the tendon sets l̃ from F; the
-    velocity only scales the active term), so the floor does not depend on J. g increases with F
-    (a longer tendon shortens the fiber and lowers its passive force), also across luo2022's
-    passive step at l̃ = 1, where it jumps. So the floor F* = min{F : g(F) ≥ 0} is found by
-    bisection (:data:`SEED_FLOOR_BISECTIONS` halvings, vectorized), keeping the side with
-    g ≥ 0: the activation at the floor is ≥ 0 exactly, and 0 where g is continuous.
+
+def _in_dask_worker() -> bool:
+    """True inside a task of a dask.distributed worker (whose cluster runs one worker per core)."""
+    try:
+        return sys.modules["distributed"].get_worker() is not None
+    except (KeyError, ValueError, AttributeError):
+        return False
+
+
+def kernel_threads(threads: int, cells: int, parts: int) -> int:
+    """The threads of a kernel call of ``cells`` cells made of ``parts`` independent rows:
+    ``threads`` (0: automatic, :func:`usable_cores`, but 1 inside a dask worker: its cluster runs
+    a worker per core already), at most one per :data:`THREAD_MIN_CELLS` cells and per row.
+
+    Examples
+    --------
+    >>> kernel_threads(2, 10 ** 6, 1001), kernel_threads(2, 1000, 3), kernel_threads(1, 10 ** 6, 1001)
+    (2, 1, 1)
     """
-    hi = np.maximum(np.array(model.base_force), 2.0 * fibers.fmax[:, None])
-    lo = np.zeros_like(hi)
-    for _ in range(SEED_FLOOR_BISECTIONS):
-        mid = 0.5 * (lo + hi)
-        ok = mid - fibers.passive(mid) >= 0.0
-        hi, lo = np.where(ok, mid, hi), np.where(ok, lo, mid)
-    return hi
+    threads = int(threads)
+    if threads < 0:
+        raise ParameterError(f"threads = {threads}; expected 0 (automatic) or a count >= 1")
+    if threads == 0:
+        threads = 1 if _in_dask_worker() else usable_cores()
+    return max(1, min(threads, cells // THREAD_MIN_CELLS, parts))
+
+
+_POOL_LOCK = threading.Lock()
+_POOL: dict[str, Any] = {"executor": None, "workers": 0, "hooked": False}
+
+
+def _forget_pool() -> None:  # a forked child has none of its parent's threads
+    global _POOL_LOCK
+    _POOL_LOCK = threading.Lock()
+    _POOL.update(executor=None, workers=0)
+
+
+def _executor(workers: int) -> ThreadPoolExecutor:
+    """The kernels' thread pool, created on first use, grown to ``workers`` threads if smaller."""
+    with _POOL_LOCK:
+        if _POOL["workers"] < workers:
+            old = _POOL["executor"]
+            _POOL.update(executor=ThreadPoolExecutor(workers, thread_name_prefix="exotendon-kernel"), workers=workers)
+            if old is not None:
+                old.shutdown(wait=False)  # its running tasks finish; its threads then exit
+            if not _POOL["hooked"] and hasattr(os, "register_at_fork"):
+                os.register_at_fork(after_in_child=_forget_pool)
+                _POOL["hooked"] = True
+        return _POOL["executor"]
+
+
+def run_parts(task: Callable[[Any, Callable[[str, float], None]], Any], parts: Sequence[Any],
+              report: Callable[[str, float], None]) -> list[Any]:
+    """``[task(part, report) for part in parts]``, the parts at once: the first in the calling
+    thread (the only one that reports progress), the others in the kernels' pool (with
+    :func:`no_report` and the caller's NumPy error state). Returns after every part has ended (they
+    write into the caller's arrays); an exception of any part is raised here.
+
+    Examples
+    --------
+    >>> run_parts(lambda part, report: sum(part), [range(3), range(5)], no_report)
+    [3, 10]
+    """
+    if len(parts) == 1:
+        return [task(parts[0], report)]
+    errors = np.geterr()
+
+    def worker(part: Any) -> Any:
+        with np.errstate(**errors):
+            return task(part, no_report)
+
+    futures = [_executor(len(parts) - 1).submit(worker, part) for part in parts[1:]]
+    try:
+        first = task(parts[0], report)
+    finally:
+        wait(futures)
+    return [first] + [f.result() for f in futures]
 
 
 def seed_rule(model: SweepModel) -> _seed.SeedRule:
@@ -316,36 +364,14 @@ def seed_rule(model: SweepModel) -> _seed.SeedRule:
     if "seed" not in model.cache:
         fibers = fiber_pass(model)
         with np.errstate(all="ignore"):
-            floor = passive_floor(fibers, model)
+            floor = _seed.passive_floor(fibers, model.base_force, SEED_FLOOR_BISECTIONS)
             model.cache["seed"] = _seed.seed_rule(fibers, model.base_force, model.base_moment, model.arm_hip, floor,
                                                   model.roles.flexor_mask, UNMET, ACTIVATION_TOLERANCE)
     return model.cache["seed"]
 
 
-def _seed_block(model: SweepModel, seed: _seed.SeedRule, fibers: _fiber.FiberPass, m_j: np.ndarray,
-                part: _seed.SeedOutputs, workspace: _seed.SeedWorkspace) -> int:
-    """The seed iteration of the stiffness rows of ``part`` (spring moments ``m_j``), to its end;
-    returns the number of iterations of its slowest row (the rows are independent)."""
-    state = _seed.SeedState(fibers, seed.template, ACTIVATION_TOLERANCE, part, workspace)
-    engaged = np.any(m_j != 0.0, axis=-1)
-    rows, idle = np.flatnonzero(engaged), np.flatnonzero(~engaged)  # idle: J = 0 rows, the calibration
-    part.force[idle], part.moment[idle] = model.base_force, model.base_moment
-    iterations = 0
-    for iterations in range(1, SEED_MAX_ITERATIONS + 1):
-        # the bounded rule and the new forces, compiled, one pass over the rows (issue 13)
-        state.rule(rows, m_j, seed, iterations == 1)
-        if rows.size == 0:
-            break
-        in_bounds = state.evaluate(rows, iterations <= SEED_PLAIN_ITERATIONS)
-        done = (part.change[rows] <= SEED_FORCE_TOLERANCE) & in_bounds
-        rows = rows[~done]
-        if rows.size == 0:
-            break
-    state.finish(part.shortfall, BALANCE_TOLERANCE)
-    return iterations
-
-
-def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float], None] = no_report) -> dict[str, Any]:
+def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float], None] = no_report, *,
+                threads: int = 0) -> dict[str, Any]:
     """Bounded seed redistribution (eqs. 21–22 on the active parts) for spring moments ``m_j`` (K, N).
 
     The bounds (each muscle's force at a = 0 and a = 1) depend on the fiber state, which depends
@@ -353,7 +379,7 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     iteration applies the bounded rule with the bounds of the current state, recomputes the
     state at the new forces and stops a row when its forces change by ≤
     :data:`SEED_FORCE_TOLERANCE` and every activation is in [0, 1]. The a = 0 force is solved
-    once (:func:`passive_floor`); the a = 1 force is only lowered after
+    once (:func:`exotendon._seed_iteration.passive_floor`); the a = 1 force is only lowered after
     :data:`SEED_PLAIN_ITERATIONS` plain steps (its plain iteration, through the periodic fiber
     velocity, diverges; so the iteration settles at or below every later a = 1 force).
 
@@ -371,17 +397,30 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     m_j = np.ascontiguousarray(m_j, dtype=float)
     out = _seed.SeedOutputs.empty((k, m, n))
     # blocks of stiffness rows (independent), each iterated to its end: the block's scratch stays
-    # in cache and is reused (faulted in once)
-    block = max(1, min(k, SEED_BLOCK_CELLS // (m * n)))
-    iterations = 0
-    # the model keeps one scratch for its calls (16 MB at most), so a call does not fault in a fresh
-    # one; a call while another holds it gets its own
+    # in cache and is reused (faulted in once); as many blocks of (nearly) equal rows per thread,
+    # each thread's part a contiguous run of them (the rows are independent: the same bits)
+    n_threads = kernel_threads(threads, k * m * n, k)
+    blocks = -(-k // max(1, SEED_BLOCK_CELLS // (m * n)))  # ceil: each at most SEED_BLOCK_CELLS
+    per = max(1, -(-blocks // n_threads))  # blocks per thread
+    edges = (np.arange(n_threads * per + 1) * k) // (n_threads * per)
+    # the model keeps its scratch for its calls (16 MB at most each), so a call does not fault in a
+    # fresh one; each thread (or concurrent call) holds its own
     slot = model.cache.setdefault("seed_workspace", _seed.WorkspaceSlot())
-    with slot.workspace(block * m * n) as workspace, np.errstate(all="ignore"):
-        for r0 in range(0, k, block):
-            part = out.rows(r0, min(k, r0 + block))
-            iterations = max(iterations, _seed_block(model, seed, fibers, m_j[r0:r0 + block], part, workspace))
-            report("redistribution", min(1.0, (r0 + block) / k))
+    cells = int(np.max(np.diff(edges))) * m * n
+    limits = (SEED_MAX_ITERATIONS, SEED_PLAIN_ITERATIONS, SEED_FORCE_TOLERANCE, ACTIVATION_TOLERANCE,
+              BALANCE_TOLERANCE)
+
+    def part(bounds: np.ndarray, report: Callable[[str, float], None]) -> int:
+        iterations = 0
+        with slot.workspace(cells) as workspace, np.errstate(all="ignore"):
+            for r0, r1 in zip(bounds[:-1], bounds[1:]):
+                if r1 > r0:
+                    iterations = max(iterations, _seed.iterate(seed, fibers, m_j[r0:r1], out.rows(r0, r1),
+                                                               workspace, limits))
+                report("redistribution", (r1 - bounds[0]) / max(1, bounds[-1] - bounds[0]))
+        return iterations
+
+    iterations = max(run_parts(part, [edges[t * per:(t + 1) * per + 1] for t in range(n_threads)], report))
     report("fiber state", 1.0)
     return {
         "moment": out.moment,
@@ -398,37 +437,6 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     }
 
 
-def pin_step(linearize: _fiber.SampleLinearization, rows: np.ndarray, force: np.ndarray, activation: np.ndarray,
-             active: np.ndarray, passive: np.ndarray, sample: np.ndarray, store: tuple) -> np.ndarray:
-    """Pin, in each of ``rows``, the muscle of largest consistency residual at the force where its
-    fiber sits at l̃ = 1 − :data:`PIN_OFFSET` (just below luo2022's passive step), with the
-    activation that the linearization there gives: a fixed point inside the jump. ``store`` =
-    (lower, upper, pin_a, pin_p) arrays (S, M), updated in place. Returns the rows pinned
-    (those where the muscle's tendon is taut there and the activation is in [0, 1])."""
-    lower, upper, pin_a, pin_p = store
-    q = linearize.lin
-    err = np.abs(force[rows] - (active * activation[rows] + passive))
-    i = np.argmax(err, axis=-1)
-    s = sample[rows]
-    l0, ls, h = q.l0[i], q.ls[i], q.height[i]
-    lm = l0 * (1.0 - PIN_OFFSET)
-    x = np.sqrt(np.maximum(lm * lm - h * h, 0.0))
-    strain = (q.lmt[s, i] - x) / ls - 1.0
-    f_pin = q.fmax[i] * q.curves.tendon_force_length(np.maximum(strain, 0.0) * q.strain_scale[i])
-    trial = np.array(force[rows])
-    trial[np.arange(rows.size), i] = f_pin
-    a_lin, p_lin = linearize.coefficients(trial, np.arange(rows.size), s,
-                                          out=(np.empty(trial.shape), np.empty(trial.shape)))
-    a_i = a_lin[np.arange(rows.size), i]
-    p_i = p_lin[np.arange(rows.size), i]
-    a_pin = np.where(a_i > 0.0, (f_pin - p_i) / np.where(a_i > 0.0, a_i, 1.0), np.nan)
-    ok = (strain > 0.0) & np.isfinite(a_pin) & (a_pin >= 0.0) & (a_pin <= 1.0)
-    r, m = rows[ok], i[ok]
-    lower[r, m] = upper[r, m] = a_pin[ok]
-    pin_a[r, m], pin_p[r, m] = a_i[ok], p_i[ok]
-    return r
-
-
 def static_optimization_kernel(
     model: SweepModel,
     m_j: np.ndarray,
@@ -437,6 +445,7 @@ def static_optimization_kernel(
     max_iterations: int,
     tolerance: float,
     report: Callable[[str, float], None] = no_report,
+    threads: int = 0,
 ) -> dict[str, Any]:
     """Minimum Σ a² redistribution, with the compliant-tendon consistency iteration.
 
@@ -491,7 +500,7 @@ def static_optimization_kernel(
     book = (residual, best, last_gain, pinned, pin_a, pin_p)
     problem = (sample, arm_rows, target, lower, upper, knee_rows, knee_target, knee_balance, BALANCE_TOLERANCE)
     none, no_zero = np.empty(0), np.empty((len(FIBER_BLOCK), 1))
-    store = no_store = np.empty((0, 1, 1))
+    no_store = np.empty((0, 1, 1))
 
     def solve(rows: np.ndarray, linearization: np.ndarray, relaxation: float) -> None:
         # compiled: relax towards the new linearization (2, rows, M), solve each row's QP (warm from
@@ -500,23 +509,30 @@ def static_optimization_kernel(
                        (0, 0.0, 0.0, 0, True, relaxation, False), problem, lam, (feasible, shortfall), linearization,
                        rows, 0, rows, no_store)
 
-    rows = np.arange(n_rows)
     state = (force, activation, coef_a, coef_p)
-    solve(rows, np.empty((2, 1, n_m)), 0.0)
-    report("redistribution", 1.0)
-    iterations = 0
-    if model.tendon == "compliant":
-        q = _muscle.CompliantLinearization.at(
-            model.lmt, model.vmt, model.arrays, curves=model.curves, pennation=model.pennation
-        )
-        linearize = _fiber.SampleLinearization(q, n_rows)  # compiled q.coefficients, in blocks
+    q = None if model.tendon != "compliant" else _muscle.CompliantLinearization.at(
+        model.lmt, model.vmt, model.arrays, curves=model.curves, pennation=model.pennation)
+    # the distinct rows are independent: one contiguous part of them per thread, each iterated to
+    # its end with its own scratch (the same bits; the count of the slowest part is the kernel's)
+    n_threads = kernel_threads(threads, n_rows * n_m, n_rows)
+    edges = (np.arange(n_threads + 1) * n_rows) // n_threads
+    first = None if q is None else _fiber.SampleLinearization(q, int(edges[1]))  # compiled q.coefficients
+    # the fiber state of each row at its last linearization = at its final forces, for the
+    # final inverse dynamics (luo2022 without pennation: SampleLinearization.lengths)
+    store = np.empty((5, n_rows, n_m)) if first is not None and first.lengths else no_store
+
+    def part(bounds: tuple[int, int], report: Callable[[str, float], None]) -> int:
+        rows = np.arange(*bounds)
+        solve(rows, np.empty((2, 1, n_m)), 0.0)  # the rigid-tendon QP starts every row
+        report("redistribution", 1.0)
+        iterations = 0
+        if q is None:
+            return iterations
+        linearize = first if bounds[0] == 0 else _fiber.SampleLinearization(q, rows.size)
         block = linearize.block_rows
         block_ap = np.empty((2, block, n_m))  # a block's new linearization (A, P)
         pin_j = np.empty(block, dtype=np.int64)
-        kept = np.empty(n_rows, dtype=np.int64)
-        # the fiber state of each row at its last linearization = at its final forces, for the
-        # final inverse dynamics (luo2022 without pennation: SampleLinearization.lengths)
-        store = np.empty((5, n_rows, n_m)) if linearize.lengths else no_store
+        kept = np.empty(rows.size, dtype=np.int64)
         with np.errstate(all="ignore"):
             for iterations in range(1, max_iterations + 1):
                 # per block of rows: the linearization at the current forces (its curves), then,
@@ -555,6 +571,9 @@ def static_optimization_kernel(
                 # the inverse dynamics at the final forces is the last share of the stage
                 report("fiber state", 0.9 * iterations / max_iterations)
                 rows = kept[:n_kept].copy()
+        return iterations
+
+    iterations = max(run_parts(part, [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])], report))
     # the distinct rows copied to every stiffness × sample, (K, M, N) and (K, N), and the fiber state at
     # the final forces: each row's from its last linearization (the same bits), evaluated only where the
     # fd4 stencil meets an engaged sample, elsewhere stiffness row 0's (compiled, _so_final)

@@ -124,7 +124,6 @@ from ._sweep_kernel import (
     SEED_FORCE_TOLERANCE,
     STALL_FRACTION,
     STALL_WINDOW,
-    Reporter,
     no_report,
     seed_kernel,
     static_optimization_kernel,
@@ -253,6 +252,34 @@ SWEEP_STAGES: Mapping[str, tuple[tuple[str, float], ...]] = {
 }
 
 
+
+
+class Reporter:
+    """Turn (stage, fraction within the stage) into monotone ``progress(stage, overall)`` calls
+    (weights normalized to sum 1; completing the last stage reports exactly 1.0; a no-op
+    without a callback)."""
+
+    def __init__(self, progress: Callable[[str, float], None] | None, stages: Sequence[tuple[str, float]]) -> None:
+        if progress is not None and not callable(progress):
+            raise ParameterError(f"progress = {progress!r}; expected a callable progress(stage, fraction) or None")
+        self._progress = progress
+        total = float(sum(w for _, w in stages))
+        self._span: dict[str, tuple[float, float]] = {}
+        acc = 0.0
+        for name, weight in stages:
+            self._span[name] = (acc / total, weight / total)
+            acc += weight
+        self._final = stages[-1][0]
+        self._last = 0.0
+
+    def __call__(self, stage: str, within: float) -> None:
+        if self._progress is None:
+            return
+        within = min(max(float(within), 0.0), 1.0)
+        start, weight = self._span[stage]
+        fraction = 1.0 if (stage == self._final and within >= 1.0) else min(start + weight * within, 1.0)
+        self._last = max(self._last, fraction)
+        self._progress(stage, self._last)
 
 
 def _version() -> str:
