@@ -83,6 +83,8 @@ SEED_BLOCK_CELLS = 2 ** 17
 #: thread of a kernel call: a smaller call runs on fewer threads (a thread's part has a fixed
 #: cost, its scratch and the Python between the compiled stages, ≈ 0.1–0.3 ms; docs/sweep.md).
 THREAD_MIN_CELLS = 2 ** 14
+#: Static optimization on threads: distinct rows per run of consecutive rows a thread takes.
+SO_RUN_ROWS = 256
 _ = PIN_OFFSET  # re-exported: the static optimization's pin (exotendon._so_linear.pin_step)
 
 
@@ -512,23 +514,24 @@ def static_optimization_kernel(
     state = (force, activation, coef_a, coef_p)
     q = None if model.tendon != "compliant" else _muscle.CompliantLinearization.at(
         model.lmt, model.vmt, model.arrays, curves=model.curves, pennation=model.pennation)
-    # the distinct rows are independent: one contiguous part of them per thread, each iterated to
-    # its end with its own scratch (the same bits; the count of the slowest part is the kernel's)
+    # the distinct rows are independent: one part of them per thread, each iterated to its end with
+    # its own scratch (the same bits; the count of the slowest part is the kernel's). A row's cost
+    # grows with the spring's moment, so each part takes every n-th run of SO_RUN_ROWS rows
     n_threads = kernel_threads(threads, n_rows * n_m, n_rows)
-    edges = (np.arange(n_threads + 1) * n_rows) // n_threads
-    first = None if q is None else _fiber.SampleLinearization(q, int(edges[1]))  # compiled q.coefficients
+    runs = np.arange(n_rows) // SO_RUN_ROWS % n_threads
+    parts = [np.flatnonzero(runs == t) for t in range(n_threads)]
+    first = None if q is None else _fiber.SampleLinearization(q, parts[0].size)  # compiled q.coefficients
     # the fiber state of each row at its last linearization = at its final forces, for the
     # final inverse dynamics (luo2022 without pennation: SampleLinearization.lengths)
     store = np.empty((5, n_rows, n_m)) if first is not None and first.lengths else no_store
 
-    def part(bounds: tuple[int, int], report: Callable[[str, float], None]) -> int:
-        rows = np.arange(*bounds)
+    def part(rows: np.ndarray, report: Callable[[str, float], None]) -> int:
         solve(rows, np.empty((2, 1, n_m)), 0.0)  # the rigid-tendon QP starts every row
         report("redistribution", 1.0)
         iterations = 0
         if q is None:
             return iterations
-        linearize = first if bounds[0] == 0 else _fiber.SampleLinearization(q, rows.size)
+        linearize = first if rows is parts[0] else _fiber.SampleLinearization(q, rows.size)
         block = linearize.block_rows
         block_ap = np.empty((2, block, n_m))  # a block's new linearization (A, P)
         pin_j = np.empty(block, dtype=np.int64)
@@ -573,7 +576,7 @@ def static_optimization_kernel(
                 rows = kept[:n_kept].copy()
         return iterations
 
-    iterations = max(run_parts(part, [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])], report))
+    iterations = max(run_parts(part, parts, report))
     # the distinct rows copied to every stiffness × sample, (K, M, N) and (K, N), and the fiber state at
     # the final forces: each row's from its last linearization (the same bits), evaluated only where the
     # fd4 stencil meets an engaged sample, elsewhere stiffness row 0's (compiled, _so_final)

@@ -202,6 +202,8 @@ class SweepSettings:
                                   default=DEFAULT_MAX_ITERATIONS)
     tolerance: float = quantity("N", 0.0, None, "static optimization, compliant tendon: consistency tolerance",
                                 default=DEFAULT_CONSISTENCY_TOLERANCE, lower_open=True)
+    threads: int = integer(0, 256, "threads of the sweep kernels: 0 = automatic (the cores this process may use; "
+                           "1 inside a dask worker), 1 = serial; the answers do not depend on it", default=0)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -447,10 +449,10 @@ class SweepChunks:
         """The kernel of the redistribution on spring moments (K, N) whose first row is J = 0."""
         s = self.settings
         if s.redistribution == "seed":
-            return seed_kernel(self.model, moments, reporter)
+            return seed_kernel(self.model, moments, reporter, threads=int(s.threads))
         return static_optimization_kernel(
             self.model, moments, knee_balance=bool(s.knee_balance), max_iterations=int(s.max_iterations),
-            tolerance=float(s.tolerance), report=reporter,
+            tolerance=float(s.tolerance), report=reporter, threads=int(s.threads),
         )
 
     def __iter__(self):

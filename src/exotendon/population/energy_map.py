@@ -91,16 +91,16 @@ class EnergyMap:
         return 100.0 * (self.reference - self.optimum_energy) / self.reference
 
 
-def _energies(model: Any, spring: Any, grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _energies(model: Any, spring: Any, grid: np.ndarray, threads: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """(per-muscle energy (K, M) [J], feasible fraction (K,)) for ``grid`` (J = 0 first)."""
     moments = np.asarray(spring.moment(model.hip, grid), dtype=float)
-    out = seed_kernel(model, moments, no_report)
+    out = seed_kernel(model, moments, no_report, threads=threads)
     power = np.asarray(out["state"].metabolic_power, dtype=float)
     return cycle_integral(power, model.stride_time), np.asarray(out["feasible"], dtype=float).mean(axis=-1)
 
 
 def _zoom(model: Any, spring: Any, grid: np.ndarray, total: np.ndarray, passes: int,
-          points: int) -> tuple[float, float]:
+          points: int, threads: int = 0) -> tuple[float, float]:
     """J* and E(J*) by repeated finer grids around the grid minimum (each pass: one kernel call)."""
     j, e = grid, total
     for _ in range(passes):
@@ -109,7 +109,7 @@ def _zoom(model: Any, spring: Any, grid: np.ndarray, total: np.ndarray, passes: 
         if not hi > lo:
             break
         fine = np.linspace(lo, hi, points)
-        energy, _ = _energies(model, spring, np.concatenate([[0.0], fine[fine > 0.0]]))
+        energy, _ = _energies(model, spring, np.concatenate([[0.0], fine[fine > 0.0]]), threads)
         fine_e = energy.sum(axis=-1)[1:]
         j = fine[fine > 0.0] if fine[0] > 0.0 else fine
         e = fine_e if fine[0] > 0.0 else np.concatenate([[total[0]], fine_e])
@@ -118,7 +118,8 @@ def _zoom(model: Any, spring: Any, grid: np.ndarray, total: np.ndarray, passes: 
 
 
 def energy_map(calibration: Any, stiffness: Any, engagement_angle: Any = (0.0,), *, spring: Any = None,
-               optimum: bool = True, zoom: tuple[int, int] = (ZOOM_PASSES, ZOOM_POINTS)) -> EnergyMap:
+               optimum: bool = True, zoom: tuple[int, int] = (ZOOM_PASSES, ZOOM_POINTS),
+               threads: int = 0) -> EnergyMap:
     """Seed-rule metabolic energy of ``calibration`` on a stiffness × engagement-angle grid.
 
     Parameters
@@ -136,6 +137,10 @@ def energy_map(calibration: Any, stiffness: Any, engagement_angle: Any = (0.0,),
     zoom : (int, int)
         Zoom passes and stiffnesses per pass (default :data:`ZOOM_PASSES`, :data:`ZOOM_POINTS`).
         After the last pass J* is the parabola vertex of :func:`exotendon.numerics.optimal_stiffness`.
+    threads : int
+        Threads of the seed kernel (``SweepSettings.threads``): 0 = automatic, which is 1 inside a
+        dask worker (a population or sensitivity run on a cluster: one worker per core already);
+        1 = serial. The energies do not depend on it.
 
     Returns
     -------
@@ -155,9 +160,9 @@ def energy_map(calibration: Any, stiffness: Any, engagement_angle: Any = (0.0,),
     e_opt = np.full(theta.size, np.nan)
     for t, angle in enumerate(theta):  # one vectorized kernel call per angle (T is small)
         family = dataclasses.replace(base, engagement_angle=float(angle))
-        muscle[t], feasible[t] = _energies(model, family, grid)
+        muscle[t], feasible[t] = _energies(model, family, grid, threads)
         if optimum:
-            j_opt[t], e_opt[t] = _zoom(model, family, grid, muscle[t].sum(axis=-1), *zoom)
+            j_opt[t], e_opt[t] = _zoom(model, family, grid, muscle[t].sum(axis=-1), *zoom, threads)
     total = muscle.sum(axis=-1)
     return EnergyMap(stiffness=grid, engagement_angle=theta, total=total, muscle=muscle,
                      feasible_fraction=feasible, optimum_stiffness=j_opt, optimum_energy=e_opt,
