@@ -79,13 +79,12 @@ SEED_FORCE_TOLERANCE = 1e-2
 #: Seed mode: cells (stiffness × muscle × sample) per block of stiffness rows iterated together
 #: (their scratch, 122 B a cell: 16 MB, is reused by every block; the values do not depend on it).
 SEED_BLOCK_CELLS = 2 ** 17
-#: Fewest cells (stiffness × muscle × sample; static optimization: distinct row × muscle) per
-#: thread of a kernel call: a smaller call runs on fewer threads (a thread's part has a fixed
-#: cost, its scratch and the Python between the compiled stages, ≈ 0.1–0.3 ms; docs/sweep.md).
+#: Fewest cells (stiffness or distinct row × muscle × sample) per thread of a kernel call: a thread's
+#: part has a fixed cost (its scratch, the Python between the compiled stages; docs/sweep.md).
 THREAD_MIN_CELLS = 2 ** 14
 #: Static optimization on threads: distinct rows per run of consecutive rows a thread takes.
 SO_RUN_ROWS = 256
-_ = PIN_OFFSET  # re-exported: the static optimization's pin (exotendon._so_linear.pin_step)
+_ = PIN_OFFSET  # re-exported (exotendon._so_linear.pin_step)
 
 
 @dataclass(frozen=True)
@@ -307,19 +306,16 @@ def kernel_threads(threads: int, cells: int, parts: int) -> int:
     return max(1, min(threads, cells // THREAD_MIN_CELLS, parts))
 
 
-_POOL_LOCK = threading.Lock()
-_POOL: dict[str, Any] = {"executor": None, "workers": 0, "hooked": False}
+_POOL: dict[str, Any] = {"executor": None, "workers": 0, "hooked": False, "lock": threading.Lock()}
 
 
 def _forget_pool() -> None:  # a forked child has none of its parent's threads
-    global _POOL_LOCK
-    _POOL_LOCK = threading.Lock()
-    _POOL.update(executor=None, workers=0)
+    _POOL.update(executor=None, workers=0, lock=threading.Lock())
 
 
 def _executor(workers: int) -> ThreadPoolExecutor:
     """The kernels' thread pool, created on first use, grown to ``workers`` threads if smaller."""
-    with _POOL_LOCK:
+    with _POOL["lock"]:
         if _POOL["workers"] < workers:
             old = _POOL["executor"]
             _POOL.update(executor=ThreadPoolExecutor(workers, thread_name_prefix="exotendon-kernel"), workers=workers)
