@@ -23,12 +23,18 @@ Beside each figure, measured in the same run with the repeats interleaved:
   of the (K, M, N) block, and the ratio sweep / pass (what the sweep costs in units of one pass
   over its result).
 
-CPU time (the steadier figure on a shared machine); min and median of ``--repeats``. The
-compiled (numba) kernels are called once on a 2-stiffness grid before the clock starts; what
-that first call costs is printed separately (``compile``: in a fresh process, with an empty
-numba cache and then with the cache it wrote; ``--no-compile`` skips it).
-Targets (issue 13, 2 cores, 1001 stiffnesses): kernel ≤ 20 ms (seed), ≤ 50 ms (static
-optimization), ≤ 100 ms (knee-balanced).
+Each kernel and sweep runs with one thread (``threads=1``) and with the automatic count
+(``threads=0``: the cores this process may use, ``os.sched_getaffinity``); every case prints its
+WALL time and its CPU time (all threads), min and median of ``--repeats``. Threads cut the wall
+time only: their CPU time is never lower than one thread's (it adds each part's fixed cost), so
+the table shows both, and the target column says which figure it judges. A previous revision
+without a thread setting runs its one mode in both rows. The compiled (numba) kernels are called
+once on a 2-stiffness grid before the clock starts; what that first call costs is printed
+separately (``compile``: in a fresh process, with an empty numba cache and then with the cache
+it wrote; ``--no-compile`` skips it). Targets (issue 13, 1001 stiffnesses, "on 2 cores": the WALL
+time with the automatic thread count on the 2-core machine): kernel ≤ 20 ms (seed), ≤ 50 ms
+(static optimization), ≤ 100 ms (knee-balanced). Wall times with threads mean something only on
+a quiet machine: the load average is printed first.
 
 Run: ``python benchmarks/bench_sweep.py [--repeats 5] [--previous REV] [--profile]``.
 """
@@ -79,12 +85,21 @@ def bench_calibration(calibrate_fresh: bool = False):
     return calibrate(load_gait())
 
 
+THREADS = (1, 0)  # one thread, automatic
+
+
+def _label(threads: int) -> str:
+    return "1" if threads == 1 else "auto"
+
+
 def cases(calibrate_fresh: bool = False) -> dict:
     """name → callable; the calibration and the sweep model are built here, once."""
+    import inspect
+
     from exotendon import _sweep_kernel as kernel
     from exotendon import muscle
     from exotendon.spring import LinearTorsionalSpring
-    from exotendon.stiffness_sweep import sweep
+    from exotendon.stiffness_sweep import SweepSettings, sweep
 
     cal = bench_calibration(calibrate_fresh)
     model = kernel.sweep_model(cal)
@@ -92,6 +107,9 @@ def cases(calibrate_fresh: bool = False) -> dict:
     kernel.seed_kernel(model, warm)  # compiled kernels: compile / load them before any timing
     for kb in (False, True):
         kernel.static_optimization_kernel(model, warm, knee_balance=kb, max_iterations=50, tolerance=1e-2)
+    # a previous revision without a thread setting: its one mode under both names
+    threaded = "threads" in inspect.signature(kernel.seed_kernel).parameters
+    has_field = "threads" in {f.name for f in dataclasses.fields(SweepSettings)}
     out = {}
     for n in SIZES:
         grid = np.linspace(0.0, 1000.0, n)
@@ -101,13 +119,16 @@ def cases(calibrate_fresh: bool = False) -> dict:
             model.lmt, f, model.arrays, stride_time=model.stride_time, curves=model.curves,
             tendon=model.tendon, pennation=model.pennation, mtu_velocity=model.vmt))
         for mode, kw in MODES.items():
-            if mode == "seed":
-                out[f"{mode}:{n}:kernel"] = lambda m=m_j: kernel.seed_kernel(model, m)
-            else:
-                out[f"{mode}:{n}:kernel"] = (lambda m=m_j, kb=kw.get("knee_balance", False):
-                                             kernel.static_optimization_kernel(
-                                                 model, m, knee_balance=kb, max_iterations=50, tolerance=1e-2))
-            out[f"{mode}:{n}:sweep"] = lambda g=grid, kw=kw: sweep(cal, g, **kw)
+            for t in THREADS:
+                tk = {"threads": t} if threaded else {}
+                if mode == "seed":
+                    out[f"{mode}:{n}:kernel:{_label(t)}"] = lambda m=m_j, tk=tk: kernel.seed_kernel(model, m, **tk)
+                else:
+                    out[f"{mode}:{n}:kernel:{_label(t)}"] = (
+                        lambda m=m_j, kb=kw.get("knee_balance", False), tk=tk: kernel.static_optimization_kernel(
+                            model, m, knee_balance=kb, max_iterations=50, tolerance=1e-2, **tk))
+                settings = SweepSettings(**kw, **({"threads": t} if has_field else {}))
+                out[f"{mode}:{n}:sweep:{_label(t)}"] = lambda g=grid, s=settings: sweep(cal, s, stiffness=g)
     return out
 
 
@@ -163,7 +184,22 @@ def compile_cost(src: Path = ROOT / "src") -> None:
 
 
 def _ms(x: float) -> str:
-    return f"{x * 1e3:9.1f}" if np.isfinite(x) else "        –"
+    return f"{x * 1e3:7.1f}" if np.isfinite(x) else "      –"
+
+
+def _pair(times: list, key: str) -> str:
+    lo, med = stats(times, key)
+    return f"{_ms(lo)} {_ms(med)}"
+
+
+def _target(result: dict, mode: str, n: int) -> str:
+    """The target verdict of a K = 1001 kernel: the WALL time (median) with the automatic thread
+    count, beside the one-thread CPU time (median)."""
+    wall = stats(result[f"{mode}:{n}:kernel:auto"]["current"], "wall")[1]
+    cpu1 = stats(result[f"{mode}:{n}:kernel:1"]["current"], "cpu")[1]
+    limit = TARGETS[mode]
+    return (f"wall (auto threads) {wall * 1e3:.1f} ≤ {limit * 1e3:.0f} ms: {'met' if wall <= limit else 'NOT met'}; "
+            f"1-thread CPU {cpu1 * 1e3:.1f} ms{'' if cpu1 <= limit else ' (above it)'}")
 
 
 def main() -> None:
@@ -179,38 +215,47 @@ def main() -> None:
     if args.worker:
         serve(lambda: cases(args.calibrate))
         return
+    from exotendon._sweep_kernel import usable_cores
+
     print(load_line())
     names = [f"numpy:{n}" for n in SIZES]
-    names += [f"{m}:{n}:{part}" for m in MODES for n in SIZES for part in ("kernel", "sweep")]
+    names += [f"{m}:{n}:{part}:{_label(t)}" for m in MODES for n in SIZES for part in ("kernel", "sweep")
+              for t in THREADS]
     result = run(Path(__file__), names, repeats=args.repeats, previous=args.previous or None, extra=extra)
     has_prev = any("previous" in v for v in result.values())
-    print(f"CPU time [ms], min / median of {args.repeats} interleaved repeats; calibration: "
+    print(f"min / median of {args.repeats} interleaved repeats [ms]; WALL = elapsed, CPU = all threads of the "
+          f"process; threads: 1, or auto = {usable_cores()} (the cores this process may use); calibration: "
           f"{'fresh default' if args.calibrate else 'stored (tests/data)'}"
-          + (f"; previous = {args.previous}" if has_prev else ""))
-    print(f"{'case':34s} {'current':>19s} {'previous':>19s} {'prev/cur':>9s} {'÷ NumPy pass':>13s}  target")
+          + (f"; previous = {args.previous} (without a thread setting: its one mode in both rows)" if has_prev else ""))
+    print(f"{'case':34s} {'thr':>4s}  {'wall':>15s}  {'CPU':>15s}  {'previous wall':>15s}  {'previous CPU':>15s}  "
+          f"{'prev/cur':>8s}  {'÷ NumPy':>7s}  target: WALL time of 'auto' on this machine (issue 13: 2 cores)")
     for n in SIZES:
-        pass_min, pass_med = stats(result[f"numpy:{n}"]["current"])
-        print(f"{'NumPy pass (inverse dynamics) K=' + str(n):34s} {_ms(pass_min)} {_ms(pass_med)}")
+        numpy_case = result[f"numpy:{n}"]["current"]
+        print(f"{'NumPy pass (inverse dynamics) K=' + str(n):34s} {'1':>4s}  {_pair(numpy_case, 'wall')}  "
+              f"{_pair(numpy_case, 'cpu')}")
+        pass_med = stats(numpy_case, "wall")[1]
         for mode in MODES:
             for part in ("kernel", "sweep"):
-                name = f"{mode}:{n}:{part}"
-                cur = stats(result[name]["current"])
-                prev = stats(result[name].get("previous", []))
-                ratio = prev[1] / cur[1] if has_prev else float("nan")
-                target = (f"≤ {TARGETS[mode] * 1e3:.0f} ms {'met' if cur[1] <= TARGETS[mode] else 'NOT met'}"
-                          if part == "kernel" and n == 1001 else "")
-                print(f"{mode + ' ' + part + ' K=' + str(n):34s} {_ms(cur[0])} {_ms(cur[1])} {_ms(prev[0])} "
-                      f"{_ms(prev[1])} {ratio:8.1f}x {cur[1] / pass_med:12.1f}x  {target}")
+                for t in THREADS:
+                    name = f"{mode}:{n}:{part}:{_label(t)}"
+                    cur, prev = result[name]["current"], result[name].get("previous", [])
+                    ratio = stats(prev, "wall")[1] / stats(cur, "wall")[1] if prev else float("nan")
+                    target = _target(result, mode, n) if (part == "kernel" and n == 1001 and t == 0) else ""
+                    print(f"{mode + ' ' + part + ' K=' + str(n):34s} {_label(t):>4s}  {_pair(cur, 'wall')}  "
+                          f"{_pair(cur, 'cpu')}  {_pair(prev, 'wall')}  {_pair(prev, 'cpu')}  {ratio:7.2f}x  "
+                          f"{stats(cur, 'wall')[1] / pass_med:6.1f}x  {target}")
+    print("prev/cur: median wall times; ÷ NumPy: median wall time ÷ the NumPy pass's. Threads lower the wall time "
+          "only: the CPU columns of 'auto' are the work of all its threads, never below one thread's.")
     if not args.no_compile:
         compile_cost()
     if args.profile:
         table = cases(args.calibrate)
         for mode in MODES:
-            prof = cProfile.Profile(time.process_time)  # CPU time, as the table
+            prof = cProfile.Profile(time.process_time)  # CPU time of the calling thread's calls
             prof.enable()
-            table[f"{mode}:1001:kernel"]()
+            table[f"{mode}:1001:kernel:1"]()
             prof.disable()
-            print(f"--- profile: {mode} kernel, K = 1001")
+            print(f"--- profile: {mode} kernel, K = 1001, one thread")
             pstats.Stats(prof).sort_stats("tottime").print_stats(12)
 
 

@@ -24,6 +24,7 @@ Examples
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -65,13 +66,13 @@ def _needed(source, k, n, slot):
 
 
 @njit(**_J)
-def _velocities(source, slot, k, n, lm, fd4, step, vmax, vm_out, vnorm_out):
+def _velocities(source, slot, r0, r1, n, lm, fd4, step, vmax, vm_out, vnorm_out):
     """Fiber velocity (fd4 of L_M over the cycle, :func:`exotendon._fiber_jit._fd4_at`'s terms in
-    its order, / step) and ṽ = −V_M / V_max of the evaluated cells, from the distinct rows' L_M
-    ``lm`` (S, M); place p, muscle i at p·M + i."""
+    its order, / step) and ṽ = −V_M / V_max of the evaluated cells of stiffness rows r0 … r1 − 1,
+    from the distinct rows' L_M ``lm`` (S, M); place p, muscle i at p·M + i."""
     m = lm.shape[1]
     a0, a1, a2, a3 = fd4[0], fd4[1], fd4[2], fd4[3]
-    for r in range(k):
+    for r in range(r0, r1):
         base = r * n
         for s in range(n):
             p = slot[base + s]
@@ -86,9 +87,10 @@ def _velocities(source, slot, k, n, lm, fd4, step, vmax, vm_out, vnorm_out):
 
 
 @njit(**_J)
-def _finish(source, slot, store, force, activation_rows, arm, fmax, vmax, vmt, vm_b, fv_b, fme_b, flags, values,
-            tolerance, out, results, flag_out, value_out, in_bounds):
-    """Evaluated cells: :func:`exotendon._fiber_jit._state_finish`'s arithmetic at the distinct
+def _finish(source, slot, r0, r1, store, force, activation_rows, arm, fmax, vmax, vmt, vm_b, fv_b, fme_b, flags,
+            values, tolerance, out, results, flag_out, value_out, in_bounds):
+    """Stiffness rows r0 … r1 − 1 (row 0 before any other). Evaluated cells:
+    :func:`exotendon._fiber_jit._state_finish`'s arithmetic at the distinct
     row's stored state (``store`` (5, S, M): L_T, L_M, cos α, f_L, f_PE) into ``out`` (7, K, M,
     N); other cells: stiffness row 0's (there the forces are row 0's too). Also ``results`` (3,
     K, M, N) = (force, QP activation, ``arm`` × force), the (K, N) gathers of ``flags`` and
@@ -96,7 +98,7 @@ def _finish(source, slot, store, force, activation_rows, arm, fmax, vmax, vmt, v
     tolerance] (NaN: False)."""
     _, k, m, n = out.shape
     flat, flat_results = out.reshape(7, k, m * n), results.reshape(3, k, m * n)
-    for r in range(k):
+    for r in range(r0, r1):
         base = r * n
         if r > 0:  # stiffness row 0's, then the evaluated cells over it (contiguous copies)
             for f in range(7):
@@ -140,7 +142,8 @@ def _finish(source, slot, store, force, activation_rows, arm, fmax, vmax, vmt, v
 
 
 def final_state(fibers: Any, store: np.ndarray, source: np.ndarray, force: np.ndarray, activation: np.ndarray,
-                arm: np.ndarray, flags: np.ndarray, values: np.ndarray, tolerance: float) -> dict[str, Any]:
+                arm: np.ndarray, flags: np.ndarray, values: np.ndarray, tolerance: float, threads: int = 1,
+                run: Callable[..., Any] | None = None) -> dict[str, Any]:
     """The static optimization's (K, M, N) results from its distinct rows.
 
     ``fibers`` is the model's :class:`~exotendon._fiber_jit.FiberPass` (its parameters, curves and
@@ -152,7 +155,9 @@ def final_state(fibers: Any, store: np.ndarray, source: np.ndarray, force: np.nd
     (V, S) per-row results to gather and ``tolerance`` the activation bound's. Returns
     ``results`` (3, K, M, N): forces [N], QP activations, hip moments [N·m]; ``state``
     (:class:`~exotendon._fiber_jit.FiberState`), ``flags`` and ``values`` (K, N), (V, K, N), and
-    ``in_bounds`` (K, N).
+    ``in_bounds`` (K, N). With ``threads`` > 1, stiffness rows 1 … K − 1 (row 0, which they copy,
+    first) are split into as many contiguous ranges, run by ``run(task, ranges, report)``
+    (:func:`exotendon._sweep_kernel.run_parts`: ``task(range, report)`` for each, at once).
     """
     m, n = fibers.vmt.shape
     k = source.size // n
@@ -166,16 +171,32 @@ def final_state(fibers: Any, store: np.ndarray, source: np.ndarray, force: np.nd
                 "in_bounds": _so.in_bounds(state.activation, tolerance)}
     slot = np.empty(k * n, dtype=np.int64)
     count = _needed(source, k, n, slot)
+    # each stiffness row's first place (the places are numbered row after row)
+    start = np.zeros(k + 1, dtype=np.int64)
+    np.cumsum(np.count_nonzero(slot.reshape(k, n) >= 0, axis=1), out=start[1:])
     vm, vnorm, fv, fme = np.empty((4, count * m))
-    _velocities(source, slot, k, n, store[1], fibers.fd4, fibers.step, fibers.vmax, vm, vnorm)
-    with np.errstate(all="ignore"):
-        fibers.curves.force_velocity(vnorm, fv)
-        fibers.curves.metabolic_rate(vnorm, fme)
     # one allocation for the ten (K, M, N) arrays: above 4 MiB NumPy asks for huge pages
     both = np.empty((10, k, m, n))
     out, results = both[:7], both[7:]
     in_bounds = np.empty((k, n), dtype=bool)
-    _finish(source, slot, store, force, activation, arm, fibers.fmax, fibers.vmax, fibers.vmt, vm, fv, fme, flags,
-            values, float(tolerance), out, results, flag_out, value_out, in_bounds)
+
+    def rows(bounds: tuple[int, int], report: Any = None) -> None:
+        r0, r1 = bounds
+        cells = slice(start[r0] * m, start[r1] * m)
+        _velocities(source, slot, r0, r1, n, store[1], fibers.fd4, fibers.step, fibers.vmax, vm, vnorm)
+        with np.errstate(all="ignore"):
+            fibers.curves.force_velocity(vnorm[cells], fv[cells])
+            fibers.curves.metabolic_rate(vnorm[cells], fme[cells])
+        _finish(source, slot, r0, r1, store, force, activation, arm, fibers.fmax, fibers.vmax, fibers.vmt, vm, fv,
+                fme, flags, values, float(tolerance), out, results, flag_out, value_out, in_bounds)
+
+    rows((0, 1))
+    threads = max(1, min(int(threads), k - 1)) if run is not None else 1
+    edges = [1 + (t * (k - 1)) // threads for t in range(threads + 1)]
+    ranges = [(a, b) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+    if len(ranges) > 1:
+        run(rows, ranges, lambda stage, within: None)
+    elif ranges:
+        rows(ranges[0])
     return {"results": results, "state": FiberState(*out), "flags": flag_out, "values": value_out,
             "in_bounds": in_bounds}

@@ -577,7 +577,8 @@ def static_optimization_kernel(
     # the final forces: each row's from its last linearization (the same bits), evaluated only where the
     # fd4 stencil meets an engaged sample, elsewhere stiffness row 0's (compiled, _so_final)
     final = _final.final_state(fiber_pass(model), store, source, force, activation, model.arm_hip, feasible,
-                               np.stack([shortfall, residual]), ACTIVATION_TOLERANCE)
+                               np.stack([shortfall, residual]), ACTIVATION_TOLERANCE,
+                               threads=kernel_threads(threads, k * n * n_m, k), run=run_parts)
     (force_kmn, qp_activation, moment), state, (shortfall, residual) = final["results"], final["state"], \
         final["values"]
     report("fiber state", 1.0)
