@@ -36,7 +36,7 @@ time with the automatic thread count on the 2-core machine): kernel ≤ 20 ms (s
 (static optimization), ≤ 100 ms (knee-balanced). Wall times with threads mean something only on
 a quiet machine: the load average is printed first.
 
-Run: ``python benchmarks/bench_sweep.py [--repeats 5] [--previous REV] [--profile]``.
+Run: ``python benchmarks/bench_sweep.py [--repeats 5] [--previous REV] [--kernels-only] [--no-compile] [--profile]``.
 """
 
 from __future__ import annotations
@@ -209,6 +209,8 @@ def main() -> None:
     parser.add_argument("--calibrate", action="store_true", help="a fresh default calibration, not the stored one")
     parser.add_argument("--profile", action="store_true", help="cProfile of the current kernels at K = 1001")
     parser.add_argument("--no-compile", action="store_true", help="skip the first-call (compile) measurement")
+    parser.add_argument("--kernels-only", action="store_true",
+                        help="the kernels and the NumPy pass only (no sweep(): a short run for a quiet moment)")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     extra = ["--calibrate"] if args.calibrate else []
@@ -219,8 +221,8 @@ def main() -> None:
 
     print(load_line())
     names = [f"numpy:{n}" for n in SIZES]
-    names += [f"{m}:{n}:{part}:{_label(t)}" for m in MODES for n in SIZES for part in ("kernel", "sweep")
-              for t in THREADS]
+    parts = ("kernel",) if args.kernels_only else ("kernel", "sweep")
+    names += [f"{m}:{n}:{part}:{_label(t)}" for m in MODES for n in SIZES for part in parts for t in THREADS]
     result = run(Path(__file__), names, repeats=args.repeats, previous=args.previous or None, extra=extra)
     has_prev = any("previous" in v for v in result.values())
     print(f"min / median of {args.repeats} interleaved repeats [ms]; WALL = elapsed, CPU = all threads of the "
@@ -235,7 +237,7 @@ def main() -> None:
               f"{_pair(numpy_case, 'cpu')}")
         pass_med = stats(numpy_case, "wall")[1]
         for mode in MODES:
-            for part in ("kernel", "sweep"):
+            for part in parts:
                 for t in THREADS:
                     name = f"{mode}:{n}:{part}:{_label(t)}"
                     cur, prev = result[name]["current"], result[name].get("previous", [])
@@ -246,6 +248,7 @@ def main() -> None:
                           f"{stats(cur, 'wall')[1] / pass_med:6.1f}x  {target}")
     print("prev/cur: median wall times; ÷ NumPy: median wall time ÷ the NumPy pass's. Threads lower the wall time "
           "only: the CPU columns of 'auto' are the work of all its threads, never below one thread's.")
+    print(load_line() + " (at the end of the timings)")
     if not args.no_compile:
         compile_cost()
     if args.profile:
