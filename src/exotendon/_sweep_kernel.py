@@ -515,7 +515,7 @@ def static_optimization_kernel(
     # grows with the spring's moment, so each part takes every n-th run of SO_RUN_ROWS rows
     n_threads = kernel_threads(threads, n_rows * n_m, n_rows)
     runs = np.arange(n_rows) // SO_RUN_ROWS % n_threads
-    parts = [np.flatnonzero(runs == t) for t in range(n_threads)]
+    parts = [rows for rows in (np.flatnonzero(runs == t) for t in range(n_threads)) if rows.size]
     first = None if q is None else _fiber.SampleLinearization(q, parts[0].size)  # compiled q.coefficients
     # the fiber state of each row at its last linearization = at its final forces, for the
     # final inverse dynamics (luo2022 without pennation: SampleLinearization.lengths)

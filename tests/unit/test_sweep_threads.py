@@ -88,6 +88,9 @@ def test_tiny_parts_give_the_serial_bits(model, mode, monkeypatch):
     # more threads than rows: each row its own part
     few = m_j[:2]
     assert_same(run(model, mode, few, 5), run(model, mode, few, 1))
+    # one static-optimization run longer than all the rows: the other threads get no part
+    monkeypatch.setattr(_sweep_kernel, "SO_RUN_ROWS", 10 ** 6)
+    assert_same(run(model, mode, m_j, 3), serial)
 
 
 def test_sweep_with_threads_is_the_serial_dataset(monkeypatch):
