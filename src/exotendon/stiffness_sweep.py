@@ -106,7 +106,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -124,7 +124,6 @@ from ._sweep_kernel import (
     SEED_FORCE_TOLERANCE,
     STALL_FRACTION,
     STALL_WINDOW,
-    Reporter,
     no_report,
     seed_kernel,
     static_optimization_kernel,
@@ -203,6 +202,8 @@ class SweepSettings:
                                   default=DEFAULT_MAX_ITERATIONS)
     tolerance: float = quantity("N", 0.0, None, "static optimization, compliant tendon: consistency tolerance",
                                 default=DEFAULT_CONSISTENCY_TOLERANCE, lower_open=True)
+    threads: int = integer(0, 256, "threads of the sweep kernels: 0 = automatic (the cores this process may use; "
+                           "1 inside a dask worker), 1 = serial; the answers do not depend on it", default=0)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -253,6 +254,34 @@ SWEEP_STAGES: Mapping[str, tuple[tuple[str, float], ...]] = {
 }
 
 
+
+
+class Reporter:
+    """Turn (stage, fraction within the stage) into monotone ``progress(stage, overall)`` calls
+    (weights normalized to sum 1; completing the last stage reports exactly 1.0; a no-op
+    without a callback)."""
+
+    def __init__(self, progress: Callable[[str, float], None] | None, stages: Sequence[tuple[str, float]]) -> None:
+        if progress is not None and not callable(progress):
+            raise ParameterError(f"progress = {progress!r}; expected a callable progress(stage, fraction) or None")
+        self._progress = progress
+        total = float(sum(w for _, w in stages))
+        self._span: dict[str, tuple[float, float]] = {}
+        acc = 0.0
+        for name, weight in stages:
+            self._span[name] = (acc / total, weight / total)
+            acc += weight
+        self._final = stages[-1][0]
+        self._last = 0.0
+
+    def __call__(self, stage: str, within: float) -> None:
+        if self._progress is None:
+            return
+        within = min(max(float(within), 0.0), 1.0)
+        start, weight = self._span[stage]
+        fraction = 1.0 if (stage == self._final and within >= 1.0) else min(start + weight * within, 1.0)
+        self._last = max(self._last, fraction)
+        self._progress(stage, self._last)
 
 
 def _version() -> str:
@@ -420,10 +449,10 @@ class SweepChunks:
         """The kernel of the redistribution on spring moments (K, N) whose first row is J = 0."""
         s = self.settings
         if s.redistribution == "seed":
-            return seed_kernel(self.model, moments, reporter)
+            return seed_kernel(self.model, moments, reporter, threads=int(s.threads))
         return static_optimization_kernel(
             self.model, moments, knee_balance=bool(s.knee_balance), max_iterations=int(s.max_iterations),
-            tolerance=float(s.tolerance), report=reporter,
+            tolerance=float(s.tolerance), report=reporter, threads=int(s.threads),
         )
 
     def __iter__(self):
