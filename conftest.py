@@ -274,35 +274,35 @@ def default_sweep_static_optimization(session_cache, default_calibration):
 #   compiling the same kernels at the same time (~8 CPU s per kernel family and worker).
 
 #: Units of work (test modules, doctest modules, ``module[parameter]`` of SPLIT_BY_PARAMETER) by
-#: CPU seconds of a run with warm numba caches (the order is what counts; measured on wt-suite2,
-#: issue 9, with the session cache of the root conftest; a session fixture's cost falls on the
+#: CPU seconds of a run with warm numba caches (the order is what counts; measured on main dd46d25
+#: (2026-12-17, issue 9), with the session cache of the root conftest; a session fixture's cost falls on the
 #: first unit that asks for it). Unlisted units weigh 0 and keep
 #: xdist's order, after these.
 HEAVY_MODULES: dict[str, float] = {
-    "tests/validation/test_opensim_forward.py": 20.0,  # two forward runs (the CLI's is shared)
-    "tests/validation/test_opensim_static_optimization.py[subject]": 11.6,  # calibration + OpenSim SO
-    "tests/unit/test_plots.py": 10.0,  # with test_report.py: synthetic_figures
+    "tests/validation/test_opensim_forward.py": 4.1,  # two forward runs (CPodes; the CLI's is shared)
+    "tests/validation/test_opensim_static_optimization.py[subject]": 7.7,  # calibration + OpenSim SO
+    "tests/unit/test_plots.py": 9.4,  # with test_report.py: synthetic_figures
     "tests/unit/test_report.py": 1.0,
-    "tests/validation/test_calibration_emg_validation.py": 9.2,  # five seeds
+    "tests/validation/test_calibration_emg_validation.py": 9.8,  # five seeds
     "tests/unit/test_calibration.py": 9.2,
-    "tests/validation/test_opensim_static_optimization.py[paper]": 6.0,
-    "tests/integration/test_output_safety.py": 5.9,  # three `exotendon run` subprocesses
-    "tests/integration/test_cli_end_to_end.py": 5.6,
-    "tests/validation/test_anatomy_opensim.py[rajagopal2016]": 5.5,
-    "tests/integration/test_bad_inputs.py": 5.0,  # the session's default calibration
-    "tests/integration/test_report_browser.py": 4.8,  # default calibration + sweep, Chromium
-    "tests/validation/test_anatomy_opensim.py[falisse2019_subject1]": 4.6,
-    "tests/integration/test_cli.py": 4.0,
+    "tests/validation/test_opensim_static_optimization.py[paper]": 5.6,
+    "tests/integration/test_output_safety.py": 7.5,  # three `exotendon run` subprocesses
+    "tests/integration/test_cli_end_to_end.py": 4.8,
+    "tests/validation/test_anatomy_opensim.py[rajagopal2016]": 3.1,
+    "tests/integration/test_bad_inputs.py": 2.5,  # the session's default calibration
+    "tests/integration/test_report_browser.py": 6.0,  # default calibration + sweep, Chromium
+    "tests/validation/test_anatomy_opensim.py[falisse2019_subject1]": 1.8,
+    "tests/integration/test_cli.py": 5.0,
     # 2-worker dask cluster, population, sensitivity: ~18 CPU s, but weighted to run mid-run, once
     # the first worker has compiled the sweep kernels: run first in a fresh checkout, its two
     # dask workers compiled them again each (51 instead of 22 CPU s)
     "tests/integration/test_population_cluster.py": 3.8,
-    "tests/unit/test_path_geometry.py": 3.2,
-    "tests/unit/test_study.py": 3.1,
-    "tests/validation/test_calibration_validation.py": 3.0,
-    "tests/unit/test_design.py": 2.8,
+    "tests/unit/test_path_geometry.py": 2.1,
+    "tests/unit/test_study.py": 3.6,
+    "tests/validation/test_calibration_validation.py": 3.3,
+    "tests/unit/test_design.py": 3.1,
     "src/exotendon/calibration/api.py": 2.3,  # doctests: calibrate, calibrate_seeds, compare_variants
-    "tests/unit/test_population.py": 2.3,
+    "tests/unit/test_population.py": 1.3,
     "tests/integration/test_opensim_cli.py": 2.1,
     "src/exotendon/design.py": 1.8,  # doctests: design_map, sensitivity
     "tests/unit/test_calibration_hybrid.py": 1.6,
@@ -311,7 +311,7 @@ HEAVY_MODULES: dict[str, float] = {
     "tests/unit/test_layers.py": 1.5,
     "src/exotendon/opensim/crosscheck.py": 1.4,
     "tests/unit/test_curves.py": 1.4,
-    "tests/unit/test_calibration_no_emg.py": 1.2,
+    "tests/unit/test_calibration_no_emg.py": 0.6,
     "tests/unit/test_redistribution.py": 1.0,  # ~20 CPU s with a cold numba cache (SAME_WORKER)
     "tests/unit/test_so_kernel.py": 2.6,  # ~15 CPU s with a cold numba cache (SAME_WORKER)
     "tests/validation/test_datasets.py": 0.9,
