@@ -32,8 +32,16 @@ def timed(fn: Callable[[], object]) -> dict[str, float]:
     return {"cpu": time.process_time() - c, "wall": time.perf_counter() - t}
 
 
-def serve(setup: Callable[[], Mapping[str, Callable[[], object]]]) -> None:
-    """Worker loop: ``setup()`` builds the cases once (model built once, only the solve timed)."""
+def serve(setup: Callable[[], Mapping[str, Callable[[], object]]], warm: bool = False) -> None:
+    """Worker loop: ``setup()`` builds the cases once (model built once, only the solve timed).
+
+    ``warm``: each timed call follows one untimed call of the same case in this worker, so that
+    the call is timed on cores that are busy, not waking up. On this project's shared 2-core
+    virtual machine a call made after the cores idled (while the other worker ran) is slower,
+    and more so when it needs the second core: with a 50-ms pause before each call, the median of
+    the 1001-stiffness seed kernel on 2 threads went from 17.8 to 26.2 ms, and the static
+    optimization's on 1 thread from 62 to 86 ms (2026-12-17). Both sides of a comparison get it
+    alike (they are served by this same loop)."""
     try:
         cases = setup()
         print(json.dumps({"ready": True}), flush=True)
@@ -48,6 +56,8 @@ def serve(setup: Callable[[], Mapping[str, Callable[[], object]]]) -> None:
             print(json.dumps({"error": f"no case {name}"}), flush=True)
             continue
         try:
+            if warm:
+                cases[name]()
             print(json.dumps(timed(cases[name])), flush=True)
         except Exception as exc:  # noqa: BLE001
             print(json.dumps({"error": f"{type(exc).__name__}: {exc}"}), flush=True)

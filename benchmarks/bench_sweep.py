@@ -36,7 +36,9 @@ time with the automatic thread count on the 2-core machine): kernel ≤ 20 ms (s
 (static optimization), ≤ 100 ms (knee-balanced). Wall times with threads mean something only on
 a quiet machine: the load average is printed first.
 
-Run: ``python benchmarks/bench_sweep.py [--repeats 5] [--previous REV] [--kernels-only] [--no-compile] [--profile]``.
+Run: ``python benchmarks/bench_sweep.py [--repeats 5] [--previous REV] [--kernels-only] [--warm] [--no-compile] [--profile]``
+(``--warm``: each timed call right after an untimed call of the same case, on both sides; a call
+after the cores idled runs slower on this virtual machine, see ``_interleave.serve``).
 """
 
 from __future__ import annotations
@@ -211,11 +213,14 @@ def main() -> None:
     parser.add_argument("--no-compile", action="store_true", help="skip the first-call (compile) measurement")
     parser.add_argument("--kernels-only", action="store_true",
                         help="the kernels and the NumPy pass only (no sweep(): a short run for a quiet moment)")
+    parser.add_argument("--warm", action="store_true",
+                        help="time each call right after an untimed call of the same case (both sides alike): "
+                             "busy cores, not cores waking from idle (see _interleave.serve)")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    extra = ["--calibrate"] if args.calibrate else []
+    extra = (["--calibrate"] if args.calibrate else []) + (["--warm"] if args.warm else [])
     if args.worker:
-        serve(lambda: cases(args.calibrate))
+        serve(lambda: cases(args.calibrate), warm=args.warm)
         return
     from exotendon._sweep_kernel import usable_cores
 
@@ -228,6 +233,7 @@ def main() -> None:
     print(f"min / median of {args.repeats} interleaved repeats [ms]; WALL = elapsed, CPU = all threads of the "
           f"process; threads: 1, or auto = {usable_cores()} (the cores this process may use); calibration: "
           f"{'fresh default' if args.calibrate else 'stored (tests/data)'}"
+          + ("; --warm: each timed call right after an untimed one of the same case, both sides" if args.warm else "")
           + (f"; previous = {args.previous} (without a thread setting: its one mode in both rows)" if has_prev else ""))
     print(f"{'case':34s} {'thr':>4s}  {'wall':>15s}  {'CPU':>15s}  {'previous wall':>15s}  {'previous CPU':>15s}  "
           f"{'prev/cur':>8s}  {'÷ NumPy':>7s}  target: WALL time of 'auto' on this machine (issue 13: 2 cores)")
