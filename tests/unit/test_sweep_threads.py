@@ -65,11 +65,16 @@ def assert_same(got, want):
 
 
 @pytest.mark.parametrize("mode", MODES)
-def test_threads_give_the_serial_bits(model, mode):
-    """101 stiffnesses, the default part sizes: 2 threads (and 3, an uneven split) = 1 thread."""
-    m_j = moments(model, np.linspace(0.0, 1000.0, 101))
+def test_threads_give_the_serial_bits(model, mode, monkeypatch):
+    """1001 stiffnesses, the default part sizes: 2 threads (and 3, an uneven split) = 1 thread."""
+    m_j = moments(model, np.linspace(0.0, 1000.0, 1001))
     serial = run(model, mode, m_j, 1)
     assert serial["iterations"] > 1  # a real fixed point, not a one-step problem
+    asked = []
+    real = _sweep_kernel.kernel_threads
+    monkeypatch.setattr(_sweep_kernel, "kernel_threads", lambda *a: asked.append(real(*a)) or asked[-1])
+    run(model, mode, m_j, 2)
+    assert asked and asked[0] == 2  # the default part sizes do split this grid (not 1 = 1)
     for threads in (2, 3):
         assert_same(run(model, mode, m_j, threads), serial)
 
