@@ -79,10 +79,8 @@ SEED_FORCE_TOLERANCE = 1e-2
 #: Seed mode: cells (stiffness × muscle × sample) per block of stiffness rows iterated together
 #: (their scratch, 122 B a cell: 16 MB, is reused by every block; the values do not depend on it).
 SEED_BLOCK_CELLS = 2 ** 17
-#: Fewest cells (stiffness or distinct row × muscle × sample) per thread of a kernel call: a thread's
-#: part has a fixed cost (its scratch, the Python between the compiled stages; docs/sweep.md). At
-#: ~40 000 cells (101 stiffnesses) 2 threads gained nothing, and sweep()'s chunks of ~2¹⁵ cells ran
-#: 8-15 % slower on 2 threads than on 1 (1001 stiffnesses, 2026-12-17): they stay serial.
+#: Fewest cells (stiffness or distinct row × muscle × sample) per thread of a kernel call: a part has a
+#: fixed cost (scratch, Python between compiled stages); sweep()'s ~2¹⁵-cell chunks stay serial (docs/sweep.md).
 THREAD_MIN_CELLS = 2 ** 16
 #: Static optimization on threads: distinct rows per run of consecutive rows a thread takes.
 SO_RUN_ROWS = 256
