@@ -26,7 +26,7 @@ from . import _so_final as _final
 from . import _so_jit as _so
 from . import geometry as _geometry
 from . import muscle as _muscle
-from ._so_linear import FIBER_BLOCK, PIN_OFFSET, pin_step
+from ._so_linear import FIBER_BLOCK, pin_step
 from .curves import get_curve_set
 from .errors import ParameterError
 from .redistribution import UNMET
@@ -84,7 +84,6 @@ SEED_BLOCK_CELLS = 2 ** 17
 THREAD_MIN_CELLS = 2 ** 16
 #: Static optimization on threads: distinct rows per run of consecutive rows a thread takes.
 SO_RUN_ROWS = 256
-_ = PIN_OFFSET  # re-exported (exotendon._so_linear.pin_step)
 
 
 @dataclass(frozen=True)
