@@ -107,12 +107,19 @@ def _sample_geometry(rows, j0, j1, sample, lmt, vmt, ls, l0, height, strain_scal
 
 
 @njit(**_J)
-def _luo_gather(force, rows, j0, j1, sample, params, lmt, fv_table, skip, out, lmt_b, v_b, cell_params, where):
+def _luo_gather(force, rows, j0, j1, sample, params, lmt, fv_table, skip, out, lmt_b, v_b, cell_params, where,
+                seen_force, seen, stamp):
     """luo2022 without pennation, stage 1 of rows ``rows[j0:j1]``, compacted: each cell with a
-    force ≠ 0 (``skip``; else every cell) gets the next place, with max(F / F_max, 0) / 0.2 (its
-    log1p argument) in ``out``, its L_MT, quasi-static f_V and muscle parameters (``params``
-    (5, M): L_s, strain scale, clamp, l0, F_max); ``where`` (cells) holds the place, or −1 − (s M
-    + i) for a cell at F = 0 (its state is the cycle sample's at F = 0). Returns the places used."""
+    force ≠ 0 and not met before in the block (``skip``; else every cell) gets the next place, with
+    max(F / F_max, 0) / 0.2 (its log1p argument) in ``out``, its L_MT, quasi-static f_V and muscle
+    parameters (``params`` (5, M): L_s, strain scale, clamp, l0, F_max); ``where`` (cells) holds
+    the place, or −1 − (s M + i) for a cell at F = 0 (its state is the cycle sample's at F = 0).
+    A cell whose cycle sample, muscle and force (the same bits: == on a force ≠ 0) are those of
+    an earlier cell of the block takes that cell's place: its state is a function of them alone
+    (most such cells are rows at a bound, whose forces do not depend on the stiffness).
+    ``seen_force`` (N · M) and ``seen`` (2, N · M) (place, block stamp) remember the last such
+    place of each sample and muscle; ``stamp`` is the block's (a new one each call). Returns the
+    places used."""
     m = force.shape[1]
     c = 0
     count = 0
@@ -121,8 +128,11 @@ def _luo_gather(force, rows, j0, j1, sample, params, lmt, fv_table, skip, out, l
         s = sample[r]
         for i in range(m):
             f = force[r, i]
+            key = s * m + i
             if skip and f == 0.0:
-                where[c] = -1 - (s * m + i)
+                where[c] = -1 - key
+            elif skip and seen[1, key] == stamp and seen_force[key] == f:
+                where[c] = seen[0, key]
             else:
                 out[count] = slack(f / params[4, i]) / LUO2022_TENDON_SCALE
                 lmt_b[count] = lmt[s, i]
@@ -130,6 +140,9 @@ def _luo_gather(force, rows, j0, j1, sample, params, lmt, fv_table, skip, out, l
                 for k in range(5):
                     cell_params[k, count] = params[k, i]
                 where[c] = count
+                seen_force[key] = f
+                seen[0, key] = count
+                seen[1, key] = stamp
                 count += 1
             c += 1
     return count
@@ -211,6 +224,8 @@ class SampleLinearization:
         self._tiles = np.tile(self._params, (1, self.block_rows))  # per cell, in block order
         self._cell_params = np.empty((5, size))
         self._where = np.empty(size, dtype=np.int64)
+        n_cells = lin.lmt.size  # each cycle sample and muscle: its last force and place in a block
+        self._seen_force, self._seen, self._stamp = np.empty(n_cells), np.full((2, n_cells), -1, dtype=np.int64), 0
         self._identity = np.arange(size)
         self.zero = np.zeros((len(FIBER_BLOCK), 1))
         if self.lengths:  # each cycle sample's state at F = 0, (7, N · M)
@@ -238,8 +253,10 @@ class SampleLinearization:
         where = self._identity[:cells]
         if self.lengths:  # luo2022 without pennation: compacted, then flat loops
             where = self._where[:cells]
+            self._stamp += 1
             count = _luo_gather(force, rows, j0, j1, sample, self._params, q.lmt, self.fv_table, skip, buf["a"],
-                                buf["fpe"], buf["vnorm"], self._cell_params, where)
+                                buf["fpe"], buf["vnorm"], self._cell_params, where, self._seen_force, self._seen,
+                                self._stamp)
             a, e = buf["a"][:count], buf["e"]
             lnorm, cos, fv = buf["lnorm"][:count], buf["cos"][:count], buf["vnorm"][:count]
             fl, fpe = e[:count], e[count:2 * count]
