@@ -96,25 +96,23 @@ def _finish(source, slot, r0, r1, store, force, activation_rows, arm, fmax, vmax
     K, M, N) = (force, QP activation, ``arm`` × force), the (K, N) gathers of ``flags`` and
     ``values`` (V, S), and ``in_bounds``: every muscle's activation within [−tolerance, 1 +
     tolerance] (NaN: False)."""
-    _, k, m, n = out.shape
-    flat, flat_results = out.reshape(7, k, m * n), results.reshape(3, k, m * n)
+    m = out.shape[2]
+    n = out.shape[3]
     for r in range(r0, r1):
         base = r * n
-        if r > 0:  # stiffness row 0's, then the evaluated cells over it (contiguous copies)
-            for f in range(7):
-                for c in range(m * n):
-                    flat[f, r, c] = flat[f, 0, c]
-            for f in range(3):
-                for c in range(m * n):
-                    flat_results[f, r, c] = flat_results[f, 0, c]
-        for s in range(n):
-            p = slot[base + s]
-            if p < 0:
-                in_bounds[r, s] = in_bounds[0, s]
-                continue
-            src = source[base + s]
-            ok = True
-            for i in range(m):
+        for s in range(n):  # AND over the muscles below; stiffness row 0's where copied
+            in_bounds[r, s] = True if slot[base + s] >= 0 else in_bounds[0, s]
+        # each cell written once: stiffness row 0's (r > 0 and not evaluated), or evaluated
+        for i in range(m):
+            for s in range(n):
+                p = slot[base + s]
+                if p < 0:
+                    for f in range(7):
+                        out[f, r, i, s] = out[f, 0, i, s]
+                    for f in range(3):
+                        results[f, r, i, s] = results[f, 0, i, s]
+                    continue
+                src = source[base + s]
                 ft = force[src, i]
                 results[0, r, i, s] = ft
                 results[1, r, i, s] = activation_rows[src, i]
@@ -132,8 +130,7 @@ def _finish(source, slot, r0, r1, store, force, activation_rows, arm, fmax, vmax
                 out[5, r, i, s] = -ft * vmt[i, s]
                 out[6, r, i, s] = (0.0 if a < 0.0 else a) * fmax[i] * vmax[i] * fme_b[c]
                 if not (a >= -tolerance and a <= 1.0 + tolerance):
-                    ok = False
-            in_bounds[r, s] = ok
+                    in_bounds[r, s] = False
         for s in range(n):
             src = source[base + s]
             flag_out[r, s] = flags[src]
