@@ -250,7 +250,9 @@ class SeedWorkspace:
         # stamps of a velocity pass; increasing over the blocks, so a block never sees an earlier one's
         self.iteration = 0
         block = min(BLOCK_CELLS, cells)
-        self.buffers = dict(zip(("b", "lnorm", "fl", "fpe", "fv"), np.empty((5, block))))  # the curves' blocks
+        # the curves' blocks, and the distinct moved cells' values, muscles and samples, and places
+        self.buffers = dict(zip(("b", "lnorm", "fl", "fpe", "fv", "lt", "lm", "cos", "u"), np.empty((9, block))))
+        self.buffers["cells"], self.buffers["place"] = cell_lists(2, block), np.empty(block, dtype=np.int64)
 
 
 class WorkspaceSlot:
@@ -324,6 +326,8 @@ class SeedState:
         self.moved = 0
         self.n_ever = 0
         self._buffers = ws.buffers
+        # each muscle and sample's last distinct moved cell in a block of evaluate (_seed_jit.unique_moved)
+        self._seen_value, self._seen, self._stamp = np.empty(m * n), np.full((2, m * n), -1, dtype=np.int64), 0
 
     def rule(self, rows: np.ndarray, m_j: np.ndarray, model: SeedRule, first: bool) -> None:
         """The bounded rule of ``model`` at the samples of ``rows`` whose a = 1 bounds changed
@@ -353,16 +357,21 @@ class SeedState:
         self.ws.iteration += 1
         moved = self.moved
         lt_all, lm_all = self.out.tendon_length.reshape(-1), self.out.fiber_length.reshape(-1)
-        for c0 in range(0, moved, BLOCK_CELLS):
+        cells, mus, aux = idx["moved"][:3]
+        for c0 in range(0, moved, BLOCK_CELLS):  # per block: the distinct cells' state, then every cell's
             c1 = min(c0 + BLOCK_CELLS, moved)
-            strain, lnorm, fl, fpe = (b[key][:c1 - c0] for key in ("b", "lnorm", "fl", "fpe"))
+            self._stamp += 1
+            u = _jit.unique_moved(mus, aux, c0, c1, idx["values"], f.lmt.shape[1], self._seen_value, self._seen,
+                                  self._stamp, b["u"], b["cells"], b["place"])
+            strain, lnorm, fl, fpe, lt, lm, cos = (b[key][:u] for key in ("b", "lnorm", "fl", "fpe", "lt", "lm", "cos"))
             if f.compliant:
-                f.curves.tendon_force_length_inverse(idx["values"][c0:c1], strain)
-            _jit.moved_geometry(*idx["moved"][:3], c0, c1, strain, f.compliant, f.lmt, f.ls, f.l0, f.height,
-                                f.strain_scale, self.flags, lt_all, lm_all, self.cos, lnorm)
+                f.curves.tendon_force_length_inverse(b["u"][:u], strain)
+            _jit.unique_geometry(b["cells"], u, strain, f.compliant, f.lmt, f.ls, f.l0, f.height, f.strain_scale,
+                                 lt, lm, cos, lnorm)
             f.curves.active_force_length(lnorm, fl)
             f.curves.passive_force_length(lnorm, fpe)
-            _jit.store_length_curves(idx["moved"][0], c0, c1, fl, fpe, self.fl, self.fpe)
+            _jit.scatter_moved(cells, c0, c1, b["place"], lt, lm, cos, fl, fpe, self.flags, lt_all, lm_all, self.cos,
+                               self.fl, self.fpe)
         count, self.n_ever = _jit.velocity_cells(
             idx["moved"], moved, self.ws.iteration, self.stamp, self.flags, f.compliant, lm_all, t[_jit.T_FIBER],
             self.cos, t[_jit.T_COS], f.vmt, f.vmax, f.fd4, f.step, self.out.fiber_velocity.reshape(-1), idx["ever"],

@@ -28,8 +28,8 @@ from ._jit_scalars import slack as nonnegative  # slack_fill's argument is named
 
 from .muscle import ACTIVE_MULTIPLIER_FLOOR, MIN_FIBER_PROJECTION
 
-__all__ = ["MOVED", "VELOCITY", "BAD_KNOWN", "BAD", "slack_fill", "moved_geometry",
-           "store_length_curves", "velocity_cells", "range_cells", "finish_cells", "finish_velocity_cells",
+__all__ = ["MOVED", "VELOCITY", "BAD_KNOWN", "BAD", "slack_fill", "unique_moved", "unique_geometry",
+           "scatter_moved", "velocity_cells", "range_cells", "finish_cells", "finish_velocity_cells",
            "metabolic_list"]
 
 #: ``flags`` bits of a cell: its own force-dependent state (L_T, L_M, cos α, f_L, f_PE) is stored ...
@@ -105,26 +105,63 @@ def slack_fill(rows, m_j, dirty, slack, fmax, moment, force, shortfall, branch, 
 
 
 @njit(**_J)
-def moved_geometry(cells, mus, aux, c0, c1, strain_c, compliant, lmt, ls, l0, height, strain_scale, flags, lt_all,
-                   lm_all, cos_all, lnorm_b):
-    """L_T, L_M, cos α of the moved cells c0:c1 (into the flat per-cell arrays) and l̃ (block buffer)
-    from the curve strains ``strain_c`` (compliant tendon; rigid: L_T = L_s)."""
+def unique_moved(mus, aux, c0, c1, values, n, seen_value, seen, stamp, u_values, u_cells, place):
+    """The distinct (muscle, sample, F / F_max) of the moved cells c0:c1 (``mus``, ``aux``: their
+    muscles and samples, ``values`` their F / F_max): each gets the next place, its value in
+    ``u_values`` and its muscle and sample in ``u_cells`` (2, ·); ``place`` (c1 − c0) the place
+    of each cell. A cell's fiber state is a function of its muscle, sample and force alone, so a
+    cell with the same three as an earlier one of the block (the same bits: == on a value that
+    is not NaN; ``slack`` made −0 +0) takes its place: at 1001 stiffnesses 190 000 moved cells
+    have 24 000 distinct ones (rows at a bound share their forces). ``seen_value`` (M · N) and
+    ``seen`` (2, M · N) (place, block ``stamp``) remember each muscle and sample's last place.
+    Returns the number of places."""
+    count = 0
     for c in range(c0, c1):
-        cell, i, s = cells[c], mus[c], aux[c]
-        lt = ls[i] * (1.0 + strain_c[c - c0] / strain_scale[i]) if compliant else ls[i]
-        x, lm = fiber_at(lmt[i, s] - lt, MIN_FIBER_PROJECTION * l0[i], height[i])
-        lt_all[cell] = lt
-        lm_all[cell] = lm
-        cos_all[cell] = x / lm
-        lnorm_b[c - c0] = lm / l0[i]
-        flags[cell] |= MOVED
+        i, s = mus[c], aux[c]
+        key = i * n + s
+        v = values[c]
+        if seen[1, key] == stamp and seen_value[key] == v:
+            place[c - c0] = seen[0, key]
+            continue
+        u_values[count] = v
+        u_cells[0, count] = i
+        u_cells[1, count] = s
+        seen_value[key] = v
+        seen[0, key] = count
+        seen[1, key] = stamp
+        place[c - c0] = count
+        count += 1
+    return count
 
 
 @njit(**_J)
-def store_length_curves(cells, c0, c1, fl_b, fpe_b, fl_all, fpe_all):
+def unique_geometry(u_cells, count, strain_c, compliant, lmt, ls, l0, height, strain_scale, lt_b, lm_b, cos_b,
+                    lnorm_b):
+    """L_T, L_M, cos α and l̃ of the first ``count`` places of :func:`unique_moved` from the curve
+    strains ``strain_c`` (compliant tendon; rigid: L_T = L_s), into the block buffers."""
+    for p in range(count):
+        i, s = u_cells[0, p], u_cells[1, p]
+        lt = ls[i] * (1.0 + strain_c[p] / strain_scale[i]) if compliant else ls[i]
+        x, lm = fiber_at(lmt[i, s] - lt, MIN_FIBER_PROJECTION * l0[i], height[i])
+        lt_b[p] = lt
+        lm_b[p] = lm
+        cos_b[p] = x / lm
+        lnorm_b[p] = lm / l0[i]
+
+
+@njit(**_J)
+def scatter_moved(cells, c0, c1, place, lt_b, lm_b, cos_b, fl_b, fpe_b, flags, lt_all, lm_all, cos_all, fl_all,
+                  fpe_all):
+    """The state of each moved cell c0:c1 (flat index ``cells``) from its place (``place``) in the
+    block buffers into the flat per-cell arrays, and its ``MOVED`` flag."""
     for c in range(c0, c1):
-        fl_all[cells[c]] = fl_b[c - c0]
-        fpe_all[cells[c]] = fpe_b[c - c0]
+        cell, p = cells[c], place[c - c0]
+        lt_all[cell] = lt_b[p]
+        lm_all[cell] = lm_b[p]
+        cos_all[cell] = cos_b[p]
+        fl_all[cell] = fl_b[p]
+        fpe_all[cell] = fpe_b[p]
+        flags[cell] |= MOVED
 
 
 @njit(**_J)
