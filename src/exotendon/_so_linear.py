@@ -55,9 +55,11 @@ from .muscle import MIN_FIBER_PROJECTION
 
 __all__ = ["SampleLinearization", "FIBER_BLOCK", "BLOCK_CELLS", "PIN_OFFSET", "pin_step"]
 
-#: Cells (row × muscle) per block: 2¹⁴ cells = 128 kB per buffer, so a block's buffers stay in
-#: the 2nd-level cache (the values do not depend on it).
-BLOCK_CELLS = 2 ** 14
+#: Cells (row × muscle) per block (the values do not depend on it). Only a block's distinct
+#: cells fill its buffers (``_luo_gather``: 15 % of the sweep's), so 2¹⁶ (16 384 rows, half of
+#: the 1001-stiffness sweep's 33 100 distinct rows) keeps them in the 2nd-level cache, with fewer
+#: Python calls than 2¹⁴: 4 % less CPU time at 1001 stiffnesses; 2¹⁷: 6 % more (2026-12-17).
+BLOCK_CELLS = 2 ** 16
 #: Static optimization: a fiber stalled on luo2022's passive step is pinned at l̃ = 1 − this.
 PIN_OFFSET = 1e-9
 _J = dict(cache=True, error_model="numpy", nogil=True)
