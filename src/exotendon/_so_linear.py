@@ -223,7 +223,7 @@ class SampleLinearization:
         self._none = np.empty(0)
         # per-muscle parameters of the flat luo2022 geometry: L_s, strain scale, the clamp, l0, F_max
         self._params = np.array([lin.ls, lin.strain_scale, MIN_FIBER_PROJECTION * lin.l0, lin.l0, lin.fmax])
-        self._tiles = np.tile(self._params, (1, self.block_rows))  # per cell, in block order
+        self._fmax_tiles = None  # F_max per cell in block order, for the paths that do not compact (built on use)
         self._cell_params = np.empty((5, size))
         self._where = np.empty(size, dtype=np.int64)
         n_cells = lin.lmt.size  # each cycle sample and muscle: its last force and place in a block
@@ -291,7 +291,9 @@ class SampleLinearization:
             fv = vnorm
             if self.pennate:
                 fv = self.curves.force_velocity(vnorm, buf["fv"][:cells])
-            fmax = self._tiles[4][:cells]
+            if self._fmax_tiles is None:
+                self._fmax_tiles = np.tile(q.fmax, self.block_rows)
+            fmax = self._fmax_tiles[:cells]
         active, passive = buf["A"][:count], buf["P"][:count]
         _flat_finish(fmax, fl, fpe, fv, cos, active, passive)
         return {"lnorm": lnorm, "cos": cos, "fl": fl, "fpe": fpe, "fv": fv, "active": active, "passive": passive,
