@@ -14,6 +14,11 @@ the fused fixed-point step of :mod:`exotendon._so_jit` to finish. Two paths fill
   between the transcendental functions, which stay NumPy's ``np.log1p``, ``np.power``,
   ``np.exp`` — the same bits as :mod:`exotendon._curve_blocks`, in fewer passes, and one
   ``np.exp`` call for both length curves);
+  without pennation the block is compacted first: a cell at F = 0 takes its cycle sample's state
+  at F = 0 (a table), and a cell with the cycle sample, muscle and force (the same bits) of an
+  earlier cell of the block takes that cell's place — its state is a function of the three alone.
+  At 1001 stiffnesses 85 % of the evaluated cells repeat one (rows at a bound: their forces do not
+  depend on the stiffness), so the transcendental functions see 0.15 M cells, not 1.1 M;
 * any other curve set: the evaluators of :func:`exotendon._curve_blocks.curve_blocks`.
 
 Both give the same bits (tests/unit/test_so_kernel.py).

@@ -6,8 +6,9 @@
 * The hip + knee shortcuts (a hip target beyond the reachable range: the x-extreme vertex; a
   reachable target: the dual Newton from the previous multipliers) give the cold solve's
   activations to round-off.
-* The luo2022 linearization fused into fewer passes (cells at F = 0 from a per-sample table) and
-  the curve set's generic evaluators give the same bits, and so does the kernel with either
+* The luo2022 linearization fused into fewer passes (cells at F = 0 from a per-sample table, a
+  cell with an earlier cell's sample, muscle and force at that cell's place) and the curve set's
+  generic evaluators give the same bits, and so does the kernel with either
   (including the final inverse dynamics from the stored fiber state against a fresh one), in both
   modes, on the calibration in tests/data.
 * With a curve set without the fused path (degroote2016) the kernel meets the hip moment balance
@@ -143,6 +144,36 @@ def test_fused_luo2022_linearization_is_the_generic_one_bit_for_bit(model, penna
             np.testing.assert_array_equal(fused.cells(x, "lt"), np.asarray(ref.tendon_length).T.reshape(-1))
             np.testing.assert_array_equal(fused.cells(x, "lm"), np.asarray(ref.fiber_length).T.reshape(-1))
 
+
+
+def test_fused_linearization_evaluates_a_repeated_cell_once_with_the_same_bits(model):
+    """Rows at a bound share their forces across stiffnesses: a block's cell with the sample,
+    muscle and force of an earlier cell takes that cell's place; cells that differ in any of the
+    three (the force by one ulp, or the sample) get their own."""
+    q = muscle.CompliantLinearization.at(model.lmt, model.vmt, model.arrays, curves=model.curves)
+    n = model.lmt.shape[1]
+    rng = np.random.default_rng(5)
+    base = rng.uniform(0.05, 1.0, (n, M)) * q.fmax
+    force = np.concatenate([base, base, base])  # three "stiffnesses" at every sample, the same forces
+    force[2 * n + 3, 1] = np.nextafter(force[2 * n + 3, 1], np.inf)  # one ulp apart: its own place
+    sample = np.tile(np.arange(n), 3)
+    sample[2 * n + 7] = (sample[2 * n + 7] + 1) % n  # the same forces at another sample: its own
+    rows = np.arange(3 * n)
+    fused, generic = (_so_linear.SampleLinearization(q, rows.size, fused=f) for f in (True, False))
+    assert fused.lengths and fused.block_rows >= rows.size
+    with np.errstate(all="ignore"):
+        x = fused.block(force, rows, 0, rows.size, sample)
+        y = generic.block(force, rows, 0, rows.size, sample)
+        where = x["where"].reshape(3 * n, M)
+        assert np.array_equal(where[n:2 * n], where[:n])  # repeated cells: the first's places
+        assert where[2 * n + 3, 1] not in where[:2 * n] and not np.isin(where[2 * n + 7], where[:2 * n]).any()
+        # places: the first copy, the one-ulp cell, the moved row, and row 2n + 8 (each sample and
+        # muscle remembers its last place only, and the moved row took sample 8's)
+        assert x["active"].size == n * M + 1 + 2 * M
+        for key in ("active", "passive", "cos", "fl", "fpe"):
+            np.testing.assert_array_equal(fused.cells(x, key), generic.cells(y, key), err_msg=key)
+        for a, b in zip(fused.coefficients(force, rows, sample), generic.coefficients(force, rows, sample)):
+            np.testing.assert_array_equal(a, b)
 
 def kernel(model, knee, k=12):
     m_j = np.asarray(LinearTorsionalSpring().moment(model.hip, np.linspace(0.0, 1000.0, k)), dtype=float)
