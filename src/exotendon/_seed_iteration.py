@@ -12,8 +12,9 @@ once per distinct muscle, sample and force of a block of them: rows at a bound s
 forces across stiffnesses, 190 000 moved cells of 24 000 distinct ones at 1001 stiffnesses; the
 fiber velocity within their fd4 stencil, the a = 1 force and the activation bounds there) and
 :meth:`SeedState.finish` (the reported fiber state). The results go into :class:`SeedOutputs`
-(views of the block's rows); the per-cell scratch is one :class:`SeedWorkspace`, reused by the blocks. The compiled stages are :mod:`exotendon._seed_jit`'s
-and :func:`exotendon._sweep_jit.seed_pass`; the curves are evaluated between them in blocks of
+(views of the block's rows); the per-cell scratch is one :class:`SeedWorkspace`, reused by the
+blocks. The compiled stages are :mod:`exotendon._seed_jit`'s and
+:func:`exotendon._sweep_jit.seed_pass`; the curves are evaluated between them in blocks of
 :data:`BLOCK_CELLS` on compact buffers, as in :mod:`exotendon._fiber_jit`, whose passes give the
 same bits (tests/unit/test_seed_kernel.py).
 
