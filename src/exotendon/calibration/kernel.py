@@ -31,7 +31,7 @@ from .. import geometry as geometry_module
 from .._curve_blocks import curve_blocks
 from ..muscle import MIN_FIBER_PROJECTION
 
-__all__ = ["FixedInputs", "forward_fixed", "delayed_activation", "differential_evolution", "pattern_search", "PATTERN_SWEEPS", "PATTERN_STEP",
+__all__ = ["FixedInputs", "forward_fixed", "rigid_forces", "delayed_activation", "differential_evolution", "pattern_search", "PATTERN_SWEEPS", "PATTERN_STEP",
            "PATTERN_MIN_STEP", "PATTERN_OFFSETS"]
 
 
@@ -146,6 +146,49 @@ def forward_fixed(problem: Any, u: dict[str, np.ndarray], activation: np.ndarray
     force *= (u["scale"] / problem.base_scale * f.fmax[:, 0])[..., None]
     return {"force": force, "fiber_stretch": stretch, "hip_arm": f.hip_arm, "knee_arm": f.knee_arm,
             "mtu_length": f.mtu_length, "mtu_velocity": f.mtu_velocity}
+
+
+def rigid_forces(problem: Any, mtu_length: np.ndarray, mtu_velocity: np.ndarray, arrays: Any,
+                 activation: np.ndarray, relative_scale: np.ndarray) -> np.ndarray:
+    """``relative_scale · rigid_force_coefficients(...).force(activation)`` for pennation "none", (P, M, N) [N].
+
+    The generic step-H path (a lever-arm geometry: MTU lengths per candidate) with the curves
+    evaluated in place (:mod:`exotendon._curve_blocks`, the same bits as the curve set's
+    functions).  Pennation "none" makes cos α exactly 1 and the fiber length the projection,
+    so every other operation is the one of :func:`exotendon.muscle.rigid_force_coefficients`
+    in the same order: ``rel · ((F_max f_L) f_V · a + F_max f_PE)``, the same bits.
+    Non-finite MTU lengths or velocities go through ``rigid_force_coefficients`` (its error).
+    """
+    lmt = np.asarray(mtu_length, dtype=float)
+    vmt = np.asarray(mtu_velocity, dtype=float)
+    if not (np.all(np.isfinite(lmt)) and np.all(np.isfinite(vmt))):  # the reference raises
+        from ..muscle import rigid_force_coefficients
+
+        rigid_force_coefficients(lmt, vmt, arrays, curves=problem.curves, pennation="none")
+    col = lambda a: np.asarray(a, dtype=float)[..., None]  # noqa: E731
+    l0, ls, fmax, vmax = (col(arrays.optimal_fiber_length), col(arrays.tendon_slack_length),
+                          col(arrays.max_isometric_force), col(arrays.max_fiber_velocity))
+    shape = np.broadcast_shapes(lmt.shape, vmt.shape, l0.shape, ls.shape, fmax.shape, vmax.shape,
+                                np.shape(activation), np.shape(relative_scale))
+    l_norm = np.empty(shape)
+    np.subtract(lmt, ls, out=l_norm)
+    np.maximum(l_norm, MIN_FIBER_PROJECTION * l0, out=l_norm)
+    l_norm /= l0
+    v_norm = np.empty(shape)
+    np.negative(vmt, out=v_norm)
+    v_norm /= vmax
+    blocks, flat = _blocks(problem.curves), l_norm.reshape(-1)
+    force, other = np.empty(shape), np.empty(shape)
+    blocks.active_force_length(flat, force.reshape(-1))
+    force *= fmax
+    blocks.force_velocity(v_norm.reshape(-1), other.reshape(-1))
+    force *= other
+    force *= activation
+    blocks.passive_force_length(flat, other.reshape(-1))
+    other *= fmax
+    force += other
+    force *= relative_scale
+    return force
 
 
 def differential_evolution(objective, bounds: np.ndarray, *, seed: int, popsize: int, maxiter: int, tol: float,

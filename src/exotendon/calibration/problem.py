@@ -35,7 +35,7 @@ from ..emg import (EMD_DEFAULT, EMD_MAX, EMD_MIN, SHAPE_FACTOR_MAX, SHAPE_FACTOR
 from ..errors import ExotendonError, ParameterError
 from ..anatomical_model import anatomical_model
 from ..geometry import HipGeometry, PathGeometry
-from .kernel import FixedInputs, delayed_activation, differential_evolution, forward_fixed, pattern_search
+from .kernel import FixedInputs, delayed_activation, differential_evolution, forward_fixed, pattern_search, rigid_forces
 from .no_emg import has_emg, hybrid_test_activations, so_test_activations
 from .objective import W_EFFORT, W_EMG, W_KNEE, W_REG, emg_disagreement, knee_share_error, regularization
 from .settings import (
@@ -383,9 +383,6 @@ def step_h_forces(problem: Problem, x: np.ndarray) -> dict[str, np.ndarray]:
         arrays = dataclasses.replace(
             arrays, optimal_fiber_length=np.asarray(arrays.optimal_fiber_length) * u["l0_factor"],
             tendon_slack_length=np.asarray(arrays.tendon_slack_length) * u["slack_factor"])
-    coef = _muscle.rigid_force_coefficients(
-        lmt, vmt, arrays, curves=problem.curves, pennation=problem.settings.pennation,
-    )
     # largest rigid-tendon fiber stretch over the cycle, (P, M) [l0] (an upper bound of the
     # compliant tendon's: a stretched tendon shortens the fiber)
     l0 = np.asarray(arrays.optimal_fiber_length, dtype=float) * np.cos(np.asarray(arrays.pennation_angle))
@@ -393,7 +390,12 @@ def step_h_forces(problem: Problem, x: np.ndarray) -> dict[str, np.ndarray]:
                / np.asarray(l0)[..., None]).max(axis=-1)
     a = step_h_activation(problem, u["delay"], u["gain"], u["offset"], u["shape"])
     rel = (u["scale"] / problem.base_scale)[..., None]  # (P, M, 1)
-    return {"force": rel * coef.force(a), "activation": a, "hip_arm": arms.hip, "knee_arm": arms.knee,
+    if problem.settings.pennation == "none":  # the curves in place, the same bits (kernel.py)
+        force = rigid_forces(problem, lmt, vmt, arrays, a, rel)
+    else:
+        force = rel * _muscle.rigid_force_coefficients(
+            lmt, vmt, arrays, curves=problem.curves, pennation=problem.settings.pennation).force(a)
+    return {"force": force, "activation": a, "hip_arm": arms.hip, "knee_arm": arms.knee,
             "mtu_length": lmt, "mtu_velocity": vmt, "fiber_stretch": stretch, "unknowns": u}
 
 
