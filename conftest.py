@@ -35,12 +35,17 @@ read-only):
 - ``paper_variant_calibration``: ``calibrate(load_gait(), variant="paper")`` (seed 0), the
   paper's 8-unknown calibration, the same computation as the docstring examples that call it
   (see the next item).
-- Docstring examples that call ``calibrate(...)`` (``from exotendon.calibration import calibrate``)
-  share identical calls: within a doctest, ``exotendon.calibration.calibrate`` computes each
-  distinct call (the inputs' :func:`tests.session_cache.fingerprint`) once per session
-  (:func:`cached_calibrate`), as the fixtures do; e.g. ``calibrate(load_gait(),
-  variant="paper")`` of four examples and ``paper_variant_calibration`` is one calibration. A
-  call with a ``progress`` callback, or with inputs the fingerprint cannot read, runs as usual.
+- The calibration fixtures above and the docstring examples share equivalent calls: every
+  calibration goes through :func:`cached_calibrate` (:func:`tests.session_cache.cached_calibration`),
+  which computes once per session each distinct *resolved* input (the gait and
+  ``exotendon.calibration.api.resolved_inputs``: settings, starting muscles and geometry with
+  every default resolved, as ``calibrate`` resolves them). Within a doctest that calls
+  ``calibrate(``, ``calibrate_seeds(``, ``compare_variants(`` or ``sensitivity(``, the name
+  ``calibrate`` of ``exotendon.calibration``, ``exotendon.calibration.api`` and
+  ``exotendon.design`` goes through it; e.g. ``calibrate(load_gait(), variant="paper")`` of the
+  examples, the seed 0 of ``calibrate_seeds(..., variant="paper")``, the sensitivity example's
+  ``riener_edrich1999`` cell and ``paper_variant_calibration`` are one calibration. A call with
+  a ``progress`` callback, or with inputs the fingerprint cannot read, runs as usual.
 - ``default_sweep``: ``sweep(default_calibration)``, the default seed-redistribution sweep
   (0…1000 N·m/rad in steps of 10).
 - ``default_sweep_static_optimization``: the same grid with ``redistribution="static_optimization"``.
@@ -133,30 +138,25 @@ def default_gait():
 @pytest.fixture(scope="session")
 def default_calibration(session_cache, default_gait):
     """``calibrate(load_gait())``: the default calibration, computed once per session."""
-    from exotendon.calibration import calibrate
-
-    return session_cache.get("calibration-default", lambda: calibrate(default_gait))
+    return cached_calibrate(session_cache, default_gait)
 
 
 @pytest.fixture(scope="session")
 def paper_anatomy_calibration(session_cache, default_gait):
     """``calibrate(load_gait(), model=ModelSettings(anatomy="paper"))``: the default calibration of
     the paper's lever-arm model (improved variant, seed 0), computed once per session."""
-    from exotendon.calibration import ModelSettings, calibrate
+    from exotendon.calibration import ModelSettings
 
-    return session_cache.get("calibration-paper-anatomy",
-                             lambda: calibrate(default_gait, model=ModelSettings(anatomy="paper")))
+    return cached_calibrate(session_cache, default_gait, model=ModelSettings(anatomy="paper"))
 
 
 @pytest.fixture(scope="session")
 def rajagopal2016_calibration(session_cache, shared_data):
     """``calibrate(read_gait(shared_data / "rajagopal2016_walk"))``: the default calibration of the
     rajagopal2016 cycle (improved variant, seed 0), computed once per session."""
-    from exotendon.calibration import calibrate
     from exotendon.readers import read_gait
 
-    return session_cache.get("calibration-rajagopal2016",
-                             lambda: calibrate(read_gait(shared_data / "rajagopal2016_walk")))
+    return cached_calibrate(session_cache, read_gait(shared_data / "rajagopal2016_walk"))
 
 
 @pytest.fixture(scope="session")
@@ -164,11 +164,11 @@ def degroote2016_short_calibration(session_cache):
     """``calibrate(load_gait(), CalibrationSettings(maxiter=20), model=ModelSettings(curves="degroote2016"))``:
     a short calibration with OpenSim's muscle curves (the OpenSim forward-simulation and
     metabolics cross-checks compare OpenSim with exotendon on the same parameters, not the fit)."""
-    from exotendon.calibration import CalibrationSettings, ModelSettings, calibrate
+    from exotendon.calibration import CalibrationSettings, ModelSettings
     from exotendon.gait import load_gait
 
-    return session_cache.get("calibration-degroote2016-maxiter20", lambda: calibrate(
-        load_gait(), CalibrationSettings(maxiter=20), model=ModelSettings(curves="degroote2016")))
+    return cached_calibrate(session_cache, load_gait(), CalibrationSettings(maxiter=20),
+                            model=ModelSettings(curves="degroote2016"))
 
 
 @pytest.fixture(scope="session")
@@ -185,19 +185,36 @@ def degroote2016_short_states(session_cache, degroote2016_short_calibration):
 def quick_calibration(session_cache, default_gait):
     """``calibrate(load_gait(), CalibrationSettings(popsize=4, maxiter=3))``: a short real calibration
     of the default model (subject anatomy, improved variant, seed 0), computed once per session."""
-    from exotendon.calibration import CalibrationSettings, calibrate
+    from exotendon.calibration import CalibrationSettings
 
-    return session_cache.get("calibration-quick-popsize4-maxiter3",
-                             lambda: calibrate(default_gait, CalibrationSettings(popsize=4, maxiter=3)))
+    return cached_calibrate(session_cache, default_gait, CalibrationSettings(popsize=4, maxiter=3))
+
+
+#: ``exotendon.calibration.api.calibrate`` itself (the doctest fixture below replaces the names).
+_REAL_CALIBRATE: list = []
+
+
+def _real_calibrate():
+    if not _REAL_CALIBRATE:
+        from exotendon.calibration import api
+
+        _REAL_CALIBRATE.append(api.calibrate)
+    return _REAL_CALIBRATE[0]
 
 
 def cached_calibrate(session_cache, gait, *args, **kwargs):
-    """``calibrate(gait, *args, **kwargs)``, computed once per session for every identical call
-    (:func:`tests.session_cache.cached_call`: keyed by the fingerprint of the inputs)."""
-    from exotendon.calibration import api
-    from tests.session_cache import cached_call
+    """``calibrate(gait, *args, **kwargs)``, computed once per session for every equivalent call
+    (:func:`tests.session_cache.cached_calibration`: keyed by the gait and the resolved settings,
+    starting muscles and geometry)."""
+    from tests.session_cache import cached_calibration
 
-    return cached_call(session_cache, "calibrate", api.calibrate, gait, *args, **kwargs)
+    return cached_calibration(session_cache, _real_calibrate(), gait, *args, **kwargs)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _calibrate_itself():
+    """Hold ``exotendon.calibration.api.calibrate`` before any test replaces the name."""
+    _real_calibrate()
 
 
 @pytest.fixture(scope="session")
@@ -212,17 +229,18 @@ def _doctests_share_identical_calibrations(request: pytest.FixtureRequest):
     """Doctests that call ``calibrate(``: identical calls computed once per session (see the
     module docstring)."""
     if type(request.node).__name__ != "DoctestItem" or not any(
-            "calibrate(" in ex.source for ex in request.node.dtest.examples):
+            name in ex.source for ex in request.node.dtest.examples
+            for name in ("calibrate(", "calibrate_seeds(", "compare_variants(", "sensitivity(")):
         yield
         return
     import exotendon.calibration as package
+    import exotendon.design as design
+    from exotendon.calibration import api
 
     cache = request.getfixturevalue("session_cache")
-    real = package.calibrate
+    real = _real_calibrate()
 
     def calibrate(gait, *args, **kwargs):
-        if kwargs.get("progress") is not None:
-            return real(gait, *args, **kwargs)
         try:
             return cached_calibrate(cache, gait, *args, **kwargs)
         except TypeError as error:  # an input the fingerprint cannot read
@@ -231,7 +249,10 @@ def _doctests_share_identical_calibrations(request: pytest.FixtureRequest):
             return real(gait, *args, **kwargs)
 
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(package, "calibrate", calibrate)
+        # the name the examples import, and the names calibrate_seeds / compare_variants
+        # (calibration.api) and sensitivity (design) call
+        for module in (package, api, design):
+            mp.setattr(module, "calibrate", calibrate)
         yield
 
 

@@ -136,6 +136,26 @@ def cached_call(cache: SessionCache, name: str, function: Callable[..., Any], *a
     return cache.get(f"{name}-{fingerprint(args, kwargs)}", lambda: function(*args, **kwargs))
 
 
+def cached_calibration(cache: SessionCache, calibrate: Callable[..., Any], gait: Any, *args: Any, **kwargs: Any) -> Any:
+    """``calibrate(gait, *args, **kwargs)`` through ``cache``, keyed by what the calibration is
+    computed from: the gait and :func:`exotendon.calibration.api.resolved_inputs` of the arguments
+    (the settings, starting muscles and geometry with every default resolved, as ``calibrate``
+    resolves them), so that equivalent calls share one computation: ``variant="paper"``,
+    ``CalibrationSettings(variant="paper")`` and ``geometry=HipGeometry()`` with it are one key.
+    ``calibrate`` (the real :func:`exotendon.calibration.calibrate`) computes on a miss, with the
+    arguments as given. A call with a ``progress`` callback is not cached (it runs as given), nor
+    one whose arguments ``resolved_inputs`` refuses (``calibrate`` then raises its error)."""
+    from exotendon.calibration.api import resolved_inputs
+
+    if kwargs.get("progress") is not None:
+        return calibrate(gait, *args, **kwargs)
+    try:
+        inputs = resolved_inputs(gait, *args, **{k: v for k, v in kwargs.items() if k != "progress"})
+    except Exception:  # bad arguments: calibrate raises the error, nothing is cached
+        return calibrate(gait, *args, **kwargs)
+    return cache.get(f"calibrate-{fingerprint(gait, *inputs)}", lambda: calibrate(gait, *args, **kwargs))
+
+
 def fingerprint(*values: Any) -> str:
     """A SHA-256 of ``values`` that is equal exactly when the values are equal, bit for bit.
 

@@ -24,7 +24,7 @@ from exotendon import calibration as C
 from exotendon.calibration import problem as CP
 from exotendon.calibration import results as CR
 from exotendon.calibration import step_i as CI
-from tests.session_cache import cached_call
+from tests.session_cache import cached_calibration
 
 QUICK = C.CalibrationSettings(popsize=6, maxiter=25)  # short optimizer runs (settings, not keywords)
 
@@ -34,25 +34,25 @@ def gait():
     return load_gait()
 
 
-# The module's three calibrations, through the session cache (tests/session_cache.py, cached_call:
-# once per session for these exact inputs): test_compare_variants_table_side_by_side's
-# compare_variants makes three of the same calls.
+# The module's three calibrations, through the session cache (tests/session_cache.py,
+# cached_calibration: once per session for these resolved inputs):
+# test_compare_variants_table_side_by_side's compare_variants makes four of the same calls.
 @pytest.fixture(scope="module")
 def paper_cal(gait, session_cache):
-    return cached_call(session_cache, "calibrate", C.calibrate, gait, settings=QUICK, variant="paper", seed=3)
+    return cached_calibration(session_cache, C.api.calibrate, gait, settings=QUICK, variant="paper", seed=3)
 
 
 @pytest.fixture(scope="module")
 def improved_cal(gait, session_cache):
     # the paper's model with the improved variant (the default before issue 10)
-    return cached_call(session_cache, "calibrate", C.calibrate, gait, settings=QUICK.replace(anatomy="paper"),
+    return cached_calibration(session_cache, C.api.calibrate, gait, settings=QUICK.replace(anatomy="paper"),
                        variant="improved", seed=3)
 
 
 @pytest.fixture(scope="module")
 def subject_cal(gait, session_cache):
     # the default since issue 10: the subject's anatomy (falisse2019 subject 1)
-    return cached_call(session_cache, "calibrate", C.calibrate, gait, settings=QUICK, variant="improved", seed=3)
+    return cached_calibration(session_cache, C.api.calibrate, gait, settings=QUICK, variant="improved", seed=3)
 
 
 # ---- metrics -----------------------------------------------------------------------------
@@ -369,11 +369,12 @@ def test_rigid_tracking_step_i_keeps_the_step_h_l0_of_the_subject_anatomy(gait):
 
 def test_compare_variants_table_side_by_side(gait, session_cache, monkeypatch):
     # Seed 3 (was 2; nothing here depends on the seed): compare_variants' calibrate() calls are
-    # then those of paper_cal, subject_cal and improved_cal, input for input, and are given
-    # their results (cached_call: the same inputs bit for bit); the fourth (the paper variant
-    # of the paper's model) is computed. compare_variants itself runs as it is.
+    # then those of paper_cal, subject_cal and improved_cal, and are given their results
+    # (cached_calibration: the same resolved inputs bit for bit); the paper variant of the
+    # paper's model is paper_cal's too (the paper variant resolves to the paper's model).
+    # compare_variants itself runs as it is.
     real = C.api.calibrate
-    monkeypatch.setattr(C.api, "calibrate", lambda g, **kw: cached_call(session_cache, "calibrate", real, g, **kw))
+    monkeypatch.setattr(C.api, "calibrate", lambda g, **kw: cached_calibration(session_cache, real, g, **kw))
     default = C.compare_variants(gait, settings=QUICK, seed=3)
     assert default.paper.metrics.n_unknowns_h == 8 and default.improved.metrics.n_unknowns_h == 30
     assert isinstance(default.improved.geometry, G.PathGeometry)

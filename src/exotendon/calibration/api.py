@@ -25,7 +25,7 @@ from .results import (
 from .settings import CALIBRATION_STAGES, CalibrationSettings, ModelSettings, ProgressCallback, ProgressReporter
 from .step_i import solve_step_i
 
-__all__ = ["calibrate", "calibrate_seeds", "compare_variants"]
+__all__ = ["calibrate", "calibrate_seeds", "compare_variants", "resolved_inputs"]
 
 
 def calibrate(
@@ -92,16 +92,8 @@ def calibrate(
     >>> calibrate(load_gait(), short, model=ModelSettings(tendon="rigid")).settings.tendon
     'rigid'
     """
-    if settings is not None and not isinstance(settings, CalibrationSettings):
-        raise ParameterError(f"settings = {settings!r}; expected a CalibrationSettings or None")
-    if model is not None:
-        if not isinstance(model, ModelSettings):
-            raise ParameterError(f"model = {model!r}; expected a ModelSettings or None")
-    options = {k: v for k, v in (("model", model), ("variant", variant), ("seed", seed)) if v is not None}
-    settings = CalibrationSettings.from_options(settings, **options) if options or settings is None else settings
-    settings, start, geometry = resolve_model(gait, settings, muscles, geometry)
-    if isinstance(geometry, HipGeometry):  # the paper's model: L_s from its neutral MTU lengths
-        start = align_with_geometry(start, geometry)
+    settings, start, geometry = resolved_inputs(gait, settings, model=model, muscles=muscles, geometry=geometry,
+                                                variant=variant, seed=seed)
     report = ProgressReporter(progress, CALIBRATION_STAGES)
     problem = Problem.build(gait, settings, muscles_h=start, geometry=geometry)
     x = solve_step_h(problem, report)
@@ -115,6 +107,36 @@ def calibrate(
     calibration = assemble(problem, settings, h, fitted)
     report(CALIBRATION_STAGES[-1][0], 1.0)
     return calibration
+
+
+def resolved_inputs(gait, settings: CalibrationSettings | None = None, *, model: ModelSettings | None = None,
+                    muscles=None, geometry=None, variant: str | None = None, seed: int | None = None):
+    """What :func:`calibrate` computes from, besides ``gait``: ``(settings, start muscles, geometry)``
+    with every default resolved (the arguments as for :func:`calibrate`, without ``progress``).
+
+    Two calls of :func:`calibrate` with the same gait and equal resolved inputs compute the same
+    calibration (e.g. ``variant="paper"`` and ``CalibrationSettings(variant="paper")``).
+
+    Examples
+    --------
+    >>> from exotendon.gait import load_gait
+    >>> s, start, geometry = resolved_inputs(load_gait(), variant="paper")
+    >>> s.anatomy, s.test_curves, type(geometry).__name__     # the paper's model, raw EMG curves
+    ('paper', 'raw', 'HipGeometry')
+    >>> resolved_inputs(load_gait(), CalibrationSettings(variant="paper"))[0] == s
+    True
+    """
+    if settings is not None and not isinstance(settings, CalibrationSettings):
+        raise ParameterError(f"settings = {settings!r}; expected a CalibrationSettings or None")
+    if model is not None:
+        if not isinstance(model, ModelSettings):
+            raise ParameterError(f"model = {model!r}; expected a ModelSettings or None")
+    options = {k: v for k, v in (("model", model), ("variant", variant), ("seed", seed)) if v is not None}
+    settings = CalibrationSettings.from_options(settings, **options) if options or settings is None else settings
+    settings, start, geometry = resolve_model(gait, settings, muscles, geometry)
+    if isinstance(geometry, HipGeometry):  # the paper's model: L_s from its neutral MTU lengths
+        start = align_with_geometry(start, geometry)
+    return settings, start, geometry
 
 
 _CALIBRATE_KEYWORDS = ("model", "muscles", "geometry", "progress", "variant", "seed")
