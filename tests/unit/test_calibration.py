@@ -178,6 +178,40 @@ def test_precomputed_inputs_give_the_generic_forward_model(gait, test_curves):
         np.testing.assert_allclose(a[key], b[key], rtol=1e-12, atol=1e-15)
 
 
+def test_muscle_rows_give_the_bits_of_the_whole_population(gait):
+    # kernel.MuscleRows (the pattern search's trials: only the rows of the muscles whose unknowns
+    # moved are computed, the others copied from the reference point) gives the same numbers
+    # bit for bit as the forward model of the whole population, and so the same objective
+    from exotendon.calibration.kernel import MuscleRows
+
+    problem = CP.Problem.build(gait, C.CalibrationSettings())
+    rows = MuscleRows.of(problem, CP.unpack)
+    keep = [i for i in range(problem.bounds.shape[0]) if i not in problem.scale_rows]
+    box = problem.bounds[keep]
+    rng = np.random.default_rng(5)
+    z0 = box[:, 0] + rng.random(len(keep)) * (box[:, 1] - box[:, 0])
+    trial = np.repeat(z0[:, None], 2 * len(keep) + 2, axis=1)
+    for s in range(len(keep)):  # every unknown moved alone, both ways, as a sweep moves them
+        trial[s, 2 * s] = box[s, 0] + 0.3 * (box[s, 1] - box[s, 0])
+        trial[s, 2 * s + 1] = box[s, 0] + 0.9 * (box[s, 1] - box[s, 0])
+    trial[:, -2] = box[:, 0] + rng.random(len(keep)) * (box[:, 1] - box[:, 0])  # every unknown moved
+    x0 = CP.unit_scales(problem, z0[:, None])
+    rows.set(problem, x0[:, 0], CP.unpack(problem, x0), CP.step_h_forces(problem, x0))
+    x = CP.unit_scales(problem, trial)
+    changed = rows.changed(x)
+    assert not changed[-1].any() and changed[-2].all() and np.all(changed[:-2].sum(axis=1) == 1)  # one muscle each
+    fast, whole = CP.step_h_forces(problem, x, rows), CP.step_h_forces(problem, x)
+    for key in ("force", "activation", "fiber_stretch"):
+        np.testing.assert_array_equal(fast[key], whole[key], err_msg=key)
+        assert fast[key].strides == whole[key].strides, key  # the layout the objective's sums run over
+    a, b = CP.optimal_scales(problem, trial, rows), CP.optimal_scales(problem, trial)
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    # the lever-arm geometry and the raw test curves have no rows to reuse
+    assert MuscleRows.of(CP.Problem.build(gait, C.CalibrationSettings(variant="paper")), CP.unpack) is None
+    assert MuscleRows.of(CP.Problem.build(gait, C.CalibrationSettings(test_curves="raw")), CP.unpack) is None
+
+
 def test_lever_arm_geometry_has_no_precomputed_inputs(gait):
     # the paper's lever-arm angles are unknowns: nothing geometric can be precomputed
     assert CP.Problem.build(gait, C.CalibrationSettings(variant="paper")).fixed is None

@@ -35,7 +35,8 @@ from ..emg import (EMD_DEFAULT, EMD_MAX, EMD_MIN, SHAPE_FACTOR_MAX, SHAPE_FACTOR
 from ..errors import ExotendonError, ParameterError
 from ..anatomical_model import anatomical_model
 from ..geometry import HipGeometry, PathGeometry
-from .kernel import FixedInputs, delayed_activation, differential_evolution, forward_fixed, pattern_search, rigid_forces
+from .kernel import (FixedInputs, MuscleRows, delayed_activation, differential_evolution, forward_fixed,
+                     pattern_search, rigid_forces)
 from .no_emg import has_emg, hybrid_test_activations, so_test_activations
 from .objective import W_EFFORT, W_EMG, W_KNEE, W_REG, emg_disagreement, knee_share_error, regularization
 from .settings import (
@@ -361,7 +362,7 @@ def step_h_activation(problem: Problem, delay: np.ndarray, gain: np.ndarray,
 _CHAIN = EmgSettings(dynamics="first_order")
 
 
-def step_h_forces(problem: Problem, x: np.ndarray) -> dict[str, np.ndarray]:
+def step_h_forces(problem: Problem, x: np.ndarray, rows: MuscleRows | None = None) -> dict[str, np.ndarray]:
     """MTU forces of a population ``x`` (S, P) of step-H unknowns, with what they act through.
 
     ``force`` (P, M, N) [N], ``activation`` (P, M, N), ``hip_arm`` and ``knee_arm`` [m],
@@ -371,6 +372,8 @@ def step_h_forces(problem: Problem, x: np.ndarray) -> dict[str, np.ndarray]:
     """
     u = unpack(problem, x)
     if problem.fixed is not None and problem.settings.pennation == "none":  # precomputed (kernel.py)
+        if rows is not None and rows.x is not None:  # the rows that differ from the reference
+            return {**rows.forward(problem, np.asarray(x, dtype=float), u), "unknowns": u}
         a = step_h_activation(problem, u["delay"], u["gain"], u["offset"], u["shape"])
         return {**forward_fixed(problem, u, a), "activation": a, "unknowns": u}
     geom = problem.geometry
@@ -441,7 +444,15 @@ def with_scales(problem: Problem, z: np.ndarray, m: np.ndarray, n: np.ndarray) -
 CHUNK_ELEMENTS = 2**15
 
 
-def optimal_scales(problem: Problem, z: np.ndarray) -> dict[str, np.ndarray]:
+def unit_scales(problem: Problem, z: np.ndarray) -> np.ndarray:
+    """Full vectors (S, P) from reduced ones ``z`` at m, n = the base scales of the first flexor
+    and extensor (what :func:`optimal_scales` evaluates)."""
+    p = z.shape[1]
+    i_m, i_n = int(np.argmax(problem.flexor)), int(np.argmax(~problem.flexor))
+    return with_scales(problem, z, problem.base_scale[i_m] * np.ones(p), problem.base_scale[i_n] * np.ones(p))
+
+
+def optimal_scales(problem: Problem, z: np.ndarray, rows: MuscleRows | None = None) -> dict[str, np.ndarray]:
     """Exact minimizer over m, n ∈ FORCE_SCALE_BOUNDS of the eq. (17) error, per member.
 
     M_mo is affine in (m, n): M_mo / mass = m u(t) + n w(t) + M_p / mass, with u, w the flexor and
@@ -457,13 +468,11 @@ def optimal_scales(problem: Problem, z: np.ndarray) -> dict[str, np.ndarray]:
     p = z.shape[1]
     blocks = -(-p * problem.flexor.size * problem.target.size // CHUNK_ELEMENTS)  # ceil
     if blocks > 1:  # equal blocks (no small remainder block)
-        parts = [optimal_scales(problem, part) for part in np.array_split(z, blocks, axis=1)]
+        parts = [optimal_scales(problem, part, rows) for part in np.array_split(z, blocks, axis=1)]
         return {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
-    i_m, i_n = int(np.argmax(problem.flexor)), int(np.argmax(~problem.flexor))
-    unit = with_scales(problem, z, problem.base_scale[i_m] * np.ones(p), problem.base_scale[i_n] * np.ones(p))
     # the forward model at m = base scale of the first flexor, n = of the first extensor; then
     # divide every muscle's moment by its own base scale to get unit-scale moments
-    fwd = step_h_forces(problem, unit)
+    fwd = step_h_forces(problem, unit_scales(problem, z), rows)
     flex = problem.flexor
     # hip moment per unit force scale [N·m/kg per N]: (M, N) with the precomputed inputs
     per_force = fwd["hip_arm"] / problem.base_scale[:, None] / problem.settings.model_mass
@@ -565,7 +574,18 @@ def solve_step_h(problem: Problem, report: ProgressReporter | None = None) -> np
     # and kinks on most seeds; a derivative-free, vectorized pattern search with pattern moves
     # walks the valley instead (kernel.py; issue 11's 5-seed energy spread)
     z = np.clip(best, bounds[:, 0], bounds[:, 1])
-    z, _, _ = pattern_search(objective, z, bounds)
+    rows = MuscleRows.of(problem, unpack)
+    if rows is not None:  # the polish's trials move one unknown: one muscle's row to compute
+        def polish(z: np.ndarray) -> np.ndarray:
+            best = optimal_scales(problem, z, rows)
+            return best["rmse"] + best["penalty"]
+
+        def reference(z: np.ndarray) -> None:
+            x = unit_scales(problem, z[:, None])
+            rows.set(problem, x[:, 0], unpack(problem, x), step_h_forces(problem, x))
+
+        polish.reference = reference  # type: ignore[attr-defined]
+    z, _, _ = pattern_search(objective if rows is None else polish, z, bounds)
     if report is not None:
         report(polish_stage, 1.0)
     sc = optimal_scales(problem, z[:, None])
