@@ -582,7 +582,8 @@ def solve_step_h(problem: Problem, report: ProgressReporter | None = None) -> np
 
         def reference(z: np.ndarray) -> None:
             x = unit_scales(problem, z[:, None])
-            rows.set(problem, x[:, 0], unpack(problem, x), step_h_forces(problem, x))
+            if rows.x is None or not np.array_equal(x[:, 0], rows.x):  # a halving sweep keeps z
+                rows.set(problem, x[:, 0], unpack(problem, x), step_h_forces(problem, x))
 
         polish.reference = reference  # type: ignore[attr-defined]
     z, _, _ = pattern_search(objective if rows is None else polish, z, bounds)
