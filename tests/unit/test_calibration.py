@@ -24,7 +24,7 @@ from exotendon import calibration as C
 from exotendon.calibration import problem as CP
 from exotendon.calibration import results as CR
 from exotendon.calibration import step_i as CI
-from tests.session_cache import cached_call
+from tests.session_cache import cached_calibration
 
 QUICK = C.CalibrationSettings(popsize=6, maxiter=25)  # short optimizer runs (settings, not keywords)
 
@@ -34,25 +34,25 @@ def gait():
     return load_gait()
 
 
-# The module's three calibrations, through the session cache (tests/session_cache.py, cached_call:
-# once per session for these exact inputs): test_compare_variants_table_side_by_side's
-# compare_variants makes three of the same calls.
+# The module's three calibrations, through the session cache (tests/session_cache.py,
+# cached_calibration: once per session for these resolved inputs):
+# test_compare_variants_table_side_by_side's compare_variants makes four of the same calls.
 @pytest.fixture(scope="module")
 def paper_cal(gait, session_cache):
-    return cached_call(session_cache, "calibrate", C.calibrate, gait, settings=QUICK, variant="paper", seed=3)
+    return cached_calibration(session_cache, C.api.calibrate, gait, settings=QUICK, variant="paper", seed=3)
 
 
 @pytest.fixture(scope="module")
 def improved_cal(gait, session_cache):
     # the paper's model with the improved variant (the default before issue 10)
-    return cached_call(session_cache, "calibrate", C.calibrate, gait, settings=QUICK.replace(anatomy="paper"),
+    return cached_calibration(session_cache, C.api.calibrate, gait, settings=QUICK.replace(anatomy="paper"),
                        variant="improved", seed=3)
 
 
 @pytest.fixture(scope="module")
 def subject_cal(gait, session_cache):
     # the default since issue 10: the subject's anatomy (falisse2019 subject 1)
-    return cached_call(session_cache, "calibrate", C.calibrate, gait, settings=QUICK, variant="improved", seed=3)
+    return cached_calibration(session_cache, C.api.calibrate, gait, settings=QUICK, variant="improved", seed=3)
 
 
 # ---- metrics -----------------------------------------------------------------------------
@@ -176,6 +176,40 @@ def test_precomputed_inputs_give_the_generic_forward_model(gait, test_curves):
     a, b = CP.optimal_scales(problem, z), CP.optimal_scales(generic, z)
     for key in ("m", "n", "rmse", "penalty"):
         np.testing.assert_allclose(a[key], b[key], rtol=1e-12, atol=1e-15)
+
+
+def test_muscle_rows_give_the_bits_of_the_whole_population(gait):
+    # kernel.MuscleRows (the pattern search's trials: only the rows of the muscles whose unknowns
+    # moved are computed, the others copied from the reference point) gives the same numbers
+    # bit for bit as the forward model of the whole population, and so the same objective
+    from exotendon.calibration.kernel import MuscleRows
+
+    problem = CP.Problem.build(gait, C.CalibrationSettings())
+    rows = MuscleRows.of(problem, CP.unpack)
+    keep = [i for i in range(problem.bounds.shape[0]) if i not in problem.scale_rows]
+    box = problem.bounds[keep]
+    rng = np.random.default_rng(5)
+    z0 = box[:, 0] + rng.random(len(keep)) * (box[:, 1] - box[:, 0])
+    trial = np.repeat(z0[:, None], 2 * len(keep) + 2, axis=1)
+    for s in range(len(keep)):  # every unknown moved alone, both ways, as a sweep moves them
+        trial[s, 2 * s] = box[s, 0] + 0.3 * (box[s, 1] - box[s, 0])
+        trial[s, 2 * s + 1] = box[s, 0] + 0.9 * (box[s, 1] - box[s, 0])
+    trial[:, -2] = box[:, 0] + rng.random(len(keep)) * (box[:, 1] - box[:, 0])  # every unknown moved
+    x0 = CP.unit_scales(problem, z0[:, None])
+    rows.set(problem, x0[:, 0], CP.unpack(problem, x0), CP.step_h_forces(problem, x0))
+    x = CP.unit_scales(problem, trial)
+    changed = rows.changed(x)
+    assert not changed[-1].any() and changed[-2].all() and np.all(changed[:-2].sum(axis=1) == 1)  # one muscle each
+    fast, whole = CP.step_h_forces(problem, x, rows), CP.step_h_forces(problem, x)
+    for key in ("force", "activation", "fiber_stretch"):
+        np.testing.assert_array_equal(fast[key], whole[key], err_msg=key)
+        assert fast[key].strides == whole[key].strides, key  # the layout the objective's sums run over
+    a, b = CP.optimal_scales(problem, trial, rows), CP.optimal_scales(problem, trial)
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    # the lever-arm geometry and the raw test curves have no rows to reuse
+    assert MuscleRows.of(CP.Problem.build(gait, C.CalibrationSettings(variant="paper")), CP.unpack) is None
+    assert MuscleRows.of(CP.Problem.build(gait, C.CalibrationSettings(test_curves="raw")), CP.unpack) is None
 
 
 def test_lever_arm_geometry_has_no_precomputed_inputs(gait):
@@ -369,11 +403,12 @@ def test_rigid_tracking_step_i_keeps_the_step_h_l0_of_the_subject_anatomy(gait):
 
 def test_compare_variants_table_side_by_side(gait, session_cache, monkeypatch):
     # Seed 3 (was 2; nothing here depends on the seed): compare_variants' calibrate() calls are
-    # then those of paper_cal, subject_cal and improved_cal, input for input, and are given
-    # their results (cached_call: the same inputs bit for bit); the fourth (the paper variant
-    # of the paper's model) is computed. compare_variants itself runs as it is.
+    # then those of paper_cal, subject_cal and improved_cal, and are given their results
+    # (cached_calibration: the same resolved inputs bit for bit); the paper variant of the
+    # paper's model is paper_cal's too (the paper variant resolves to the paper's model).
+    # compare_variants itself runs as it is.
     real = C.api.calibrate
-    monkeypatch.setattr(C.api, "calibrate", lambda g, **kw: cached_call(session_cache, "calibrate", real, g, **kw))
+    monkeypatch.setattr(C.api, "calibrate", lambda g, **kw: cached_calibration(session_cache, real, g, **kw))
     default = C.compare_variants(gait, settings=QUICK, seed=3)
     assert default.paper.metrics.n_unknowns_h == 8 and default.improved.metrics.n_unknowns_h == 30
     assert isinstance(default.improved.geometry, G.PathGeometry)
