@@ -153,7 +153,7 @@ def cached_calibration(cache: SessionCache, calibrate: Callable[..., Any], gait:
         inputs = resolved_inputs(gait, *args, **{k: v for k, v in kwargs.items() if k != "progress"})
     except Exception:  # bad arguments: calibrate raises the error, nothing is cached
         return calibrate(gait, *args, **kwargs)
-    return cache.get(f"calibrate-{fingerprint(gait, *inputs)}", lambda: calibrate(gait, *args, **kwargs))
+    return cache.get(f"calibrate-{fingerprint(gait, inputs.settings, inputs.muscles, inputs.geometry)}", lambda: calibrate(gait, *args, **kwargs))
 
 
 def fingerprint(*values: Any) -> str:

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -25,7 +26,7 @@ from .results import (
 from .settings import CALIBRATION_STAGES, CalibrationSettings, ModelSettings, ProgressCallback, ProgressReporter
 from .step_i import solve_step_i
 
-__all__ = ["calibrate", "calibrate_seeds", "compare_variants", "resolved_inputs"]
+__all__ = ["calibrate", "calibrate_seeds", "compare_variants", "resolved_inputs", "ResolvedInputs"]
 
 
 def calibrate(
@@ -92,8 +93,9 @@ def calibrate(
     >>> calibrate(load_gait(), short, model=ModelSettings(tendon="rigid")).settings.tendon
     'rigid'
     """
-    settings, start, geometry = resolved_inputs(gait, settings, model=model, muscles=muscles, geometry=geometry,
-                                                variant=variant, seed=seed)
+    inputs = resolved_inputs(gait, settings, model=model, muscles=muscles, geometry=geometry, variant=variant,
+                             seed=seed)
+    settings, start, geometry = inputs.settings, inputs.muscles, inputs.geometry
     report = ProgressReporter(progress, CALIBRATION_STAGES)
     problem = Problem.build(gait, settings, muscles_h=start, geometry=geometry)
     x = solve_step_h(problem, report)
@@ -109,10 +111,32 @@ def calibrate(
     return calibration
 
 
+@dataclass(frozen=True)
+class ResolvedInputs:
+    """What :func:`calibrate` computes from besides the gait, every default resolved.
+
+    Attributes
+    ----------
+    settings : CalibrationSettings
+        The settings, with the model options, variant and seed applied.
+    muscles : object
+        The starting muscle parameters of step H (SI units; L_s aligned with the paper's
+        geometry where that geometry is used).
+    geometry : object
+        The hip geometry (``HipGeometry`` for the paper's lever-arm model, else the subject's
+        path model).
+    """
+
+    settings: CalibrationSettings
+    muscles: Any
+    geometry: Any
+
+
 def resolved_inputs(gait, settings: CalibrationSettings | None = None, *, model: ModelSettings | None = None,
                     muscles=None, geometry=None, variant: str | None = None, seed: int | None = None):
-    """What :func:`calibrate` computes from, besides ``gait``: ``(settings, start muscles, geometry)``
-    with every default resolved (the arguments as for :func:`calibrate`, without ``progress``).
+    """What :func:`calibrate` computes from, besides ``gait``: a :class:`ResolvedInputs` (settings,
+    start muscles, geometry) with every default resolved (the arguments as for :func:`calibrate`,
+    without ``progress``).
 
     Two calls of :func:`calibrate` with the same gait and equal resolved inputs compute the same
     calibration (e.g. ``variant="paper"`` and ``CalibrationSettings(variant="paper")``).
@@ -120,10 +144,11 @@ def resolved_inputs(gait, settings: CalibrationSettings | None = None, *, model:
     Examples
     --------
     >>> from exotendon.gait import load_gait
-    >>> s, start, geometry = resolved_inputs(load_gait(), variant="paper")
-    >>> s.anatomy, s.test_curves, type(geometry).__name__     # the paper's model, raw EMG curves
+    >>> inputs = resolved_inputs(load_gait(), variant="paper")
+    >>> s = inputs.settings
+    >>> s.anatomy, s.test_curves, type(inputs.geometry).__name__     # the paper's model, raw EMG curves
     ('paper', 'raw', 'HipGeometry')
-    >>> resolved_inputs(load_gait(), CalibrationSettings(variant="paper"))[0] == s
+    >>> resolved_inputs(load_gait(), CalibrationSettings(variant="paper")).settings == s
     True
     """
     if settings is not None and not isinstance(settings, CalibrationSettings):
@@ -136,7 +161,7 @@ def resolved_inputs(gait, settings: CalibrationSettings | None = None, *, model:
     settings, start, geometry = resolve_model(gait, settings, muscles, geometry)
     if isinstance(geometry, HipGeometry):  # the paper's model: L_s from its neutral MTU lengths
         start = align_with_geometry(start, geometry)
-    return settings, start, geometry
+    return ResolvedInputs(settings, start, geometry)
 
 
 _CALIBRATE_KEYWORDS = ("model", "muscles", "geometry", "progress", "variant", "seed")
