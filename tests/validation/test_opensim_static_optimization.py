@@ -81,19 +81,21 @@ def ours(calibration):
 
 #: IPOPT iteration limit of the OpenSim runs here; the exporter's default is
 #: ``SO_MAX_ITERATIONS`` = 200. Where the muscles cannot balance a sample (subject anatomy,
-#: J = 200 and 600) IPOPT fails either way, and its iterations 100-200 there cost ~9 of the
-#: knee-free run's ~11 s (~1.5 of the knee-balance run's ~4 s) while changing nothing that these
-#: tests read (measured 2026-12-16, OpenSim 4.6, both anatomies, against 200):
+#: J = 200 and 600: 18 + 25 samples) IPOPT fails at any limit and its iterations there are
+#: most of the run's CPU, while the point it stops at no longer moves. Measured 2026-12-17
+#: (issue 9; OpenSim 4.6, both anatomies, J = 0, 200, 600), 80 against 200 and against 100 (the
+#: limit before; 80 is ~0.6 CPU-s less, 200 ~8 CPU-s more):
 #:
-#: * knee free (``theirs``): every variable bit-identical (activations, forces, spring moment,
-#:   the samples OpenSim logs as failed, ...) except the hip and knee reserves at 2 + 6 of the
-#:   samples OpenSim logs as failed, where no test reads a reserve (they are compared only
-#:   where OpenSim found a solution);
-#: * knee balance: bit-identical at every sample where our knee-balance QP is feasible, the
-#:   only samples that test compares (on the paper's model, at every sample).
+#: * every variable bit-identical (activations, forces, F_opt, spring moment, the samples OpenSim
+#:   logs as failed, ...) except the hip and knee reserves at some of the samples OpenSim logs as
+#:   failed at J = 200 and 600 (subject anatomy; 3 + 7 of them against 200, 1 + 3 against 100,
+#:   there by 1e-8 N·m, one unit of the result file's 8 digits). No test reads a reserve there:
+#:   they are compared only where OpenSim found a solution, and at the samples it logs at J = 0,
+#:   which are unchanged;
+#: * not lower: at 70 one activation of a failed sample moves (2.7e-7).
 #:
 #: So the comparisons are the same, and as strict, as with 200.
-THEIRS_MAX_ITERATIONS = 100
+THEIRS_MAX_ITERATIONS = 80
 #: IPOPT iteration limit of the knee-balance runs (issue 9): 50. Measured 2026-12-16 against 100
 #: (OpenSim 4.6, both anatomies, J = 0, 200, 600): on the paper's model every variable is
 #: bit-identical; on the subject's anatomy the runs differ only at samples where our

@@ -25,7 +25,7 @@ from .._fields import check_fields, custom, integer, quantity
 from ..errors import ExotendonError, ParameterError
 from ..numerics import periodic_derivative
 from .evaluate import checked_samples
-from .export import build_model, print_model, spec_from_calibration
+from .export import print_model, spec_from_calibration
 from .model import (
     HIP_COORDINATE,
     HIP_COORDINATE_PATH,
@@ -169,6 +169,20 @@ def _inertial_forces(model: Any, q_hip: np.ndarray, q_knee: np.ndarray, u_hip: n
     return out
 
 
+def _motion_parts(spec: OsimModelSpec, c: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """OpenSim's passive fiber forces ``(M, N)`` [N] and the inertial generalized forces ``(2, N)``
+    [N·m] along the prescribed motion, on one static-optimization model (the same bits as on
+    the bare export; the muscles are its muscles). Neither involves the EET: a stiffness sweep
+    computes them once (:func:`opensim_stiffness_sweep`)."""
+    t = c["time"]
+    model = static_optimization_model(spec, t, np.zeros_like(t))
+    motion = (c["hip_angle"], c["knee_angle"], c["hip_velocity"], c["knee_velocity"])
+    passive = _passive_fiber_force(model, *motion)
+    period = float(t[-1] - t[0] + (t[1] - t[0]))
+    accelerations = (periodic_derivative(c["hip_velocity"], period), periodic_derivative(c["knee_velocity"], period))
+    return passive, _inertial_forces(model, *motion, *accelerations)  # (turns the model's forces off)
+
+
 def _write_states(osim: Any, path: Path, t: np.ndarray, q_hip: np.ndarray, q_knee: np.ndarray,
                   u_hip: np.ndarray, u_knee: np.ndarray, muscles: Sequence[str]) -> None:
     """States over three periods: exact coordinate values and speeds (no spline derivatives)."""
@@ -271,6 +285,15 @@ def opensim_static_optimization(spec: OsimModelSpec, directory: str | os.PathLik
     >>> bool(abs(ds["hip_reserve"]).max() < 1e-3)    # the hip moment is balanced everywhere
     True
     """
+    cycle = (time, hip_angle, knee_angle, hip_velocity, knee_velocity, hip_moment, passive_moment)
+    return _static_optimization(spec, directory, cycle, options, None)[0]
+
+
+def _static_optimization(spec: OsimModelSpec, directory: str | os.PathLike[str], cycle: tuple,
+                         options: StaticOptimizationOptions | None,
+                         parts: tuple[np.ndarray, np.ndarray] | None) -> tuple[xr.Dataset, tuple]:
+    """:func:`opensim_static_optimization` of ``cycle`` (its seven arrays, in its order), and the
+    :func:`_motion_parts` it used (``parts``, or computed when None)."""
     osim = import_opensim()
     options = StaticOptimizationOptions() if options is None else options
     if not isinstance(options, StaticOptimizationOptions):
@@ -279,29 +302,20 @@ def opensim_static_optimization(spec: OsimModelSpec, directory: str | os.PathLik
     directory = Path(directory)
     if not directory.is_dir():
         raise ExotendonError(f"directory {directory} does not exist; expected a directory")
-    c = _cycle_arrays(time, hip_angle, knee_angle, hip_velocity, knee_velocity, hip_moment,
-                      passive_moment)
+    c = _cycle_arrays(*cycle)
     t, n = c["time"], c["time"].shape[0]
     if not spec.rigid_tendon:
         raise ParameterError(
             "opensim_static_optimization: spec.rigid_tendon is False; expected a rigid-tendon "
             "spec (OpenSim's StaticOptimization is the rigid-tendon problem, docs/opensim.md)")
-    base = build_model(spec)
-    passive = _passive_fiber_force(base, c["hip_angle"], c["knee_angle"], c["hip_velocity"],
-                                   c["knee_velocity"])
+    passive, inertial = _motion_parts(spec, c) if parts is None else parts
     arms = spec.moment_arms(c["hip_angle"], c["knee_angle"])
     hip_arm, knee_arm = arms[:, 0, :], arms[:, 1, :]
     demand = c["hip_moment"] - c["passive_moment"] - np.sum(hip_arm * passive, axis=0)
-    # The small segment inertia still takes a generalized force along the motion,
+    # The small segment inertia still takes a generalized force along the motion (``inertial``),
     # M(q) qdd + C(q, qd) (OpenSim's InverseDynamicsSolver with all forces off). The
     # prescribed torque supplies it, so that what is left for muscles and spring is exactly
     # the measured balance: tau_muscles + M_J = demand. (It is < 0.5 % of the hip moment.)
-    period = float(t[-1] - t[0] + (t[1] - t[0]))
-    inertial = _inertial_forces(
-        static_optimization_model(spec, t, np.zeros_like(t)), c["hip_angle"], c["knee_angle"],
-        c["hip_velocity"], c["knee_velocity"],
-        periodic_derivative(c["hip_velocity"], period),
-        periodic_derivative(c["knee_velocity"], period))
     knee_demand = None
     if knee_moment is not None:
         knee_target = np.broadcast_to(np.asarray(knee_moment, dtype=float), (n,))
@@ -387,7 +401,7 @@ def opensim_static_optimization(spec: OsimModelSpec, directory: str | os.PathLik
         "optimizer_failed": ("cycle", optimizer_failed, {
             "units": "1", "long_name": "OpenSim logged that its optimizer found no solution here"}),
     }
-    return xr.Dataset(
+    ds = xr.Dataset(
         data, coords={"muscle": names, "time": ("cycle", t)},
         attrs={"source": "OpenSim " + str(osim.GetVersion()) + " StaticOptimization",
                "activation_exponent": 2.0, "use_muscle_physiology": 1,
@@ -395,6 +409,7 @@ def opensim_static_optimization(spec: OsimModelSpec, directory: str | os.PathLik
                "knee_balance": int(knee_moment is not None),
                "files": str(StaticOptimizationRun(model_path, setup_path, states_path, act_path,
                                                   force_path))})
+    return ds, (passive, inertial)
 
 
 def opensim_stiffness_sweep(calibration: Any, stiffness: Sequence[float], *,
@@ -463,17 +478,19 @@ def opensim_stiffness_sweep(calibration: Any, stiffness: Sequence[float], *,
             raise ParameterError("knee_balance=True but the calibration's gait has no "
                                  "knee_moment; expected a gait with one")
         knee_target = np.asarray(gait.knee_moment, float) * float(settings.model_mass)
-    runs, times = [], []
+    runs, times, parts = [], [], None
     values = [float(k) for k in np.atleast_1d(np.asarray(stiffness, dtype=float))]
+    cycle = (gait.time, hip, knee, gait.hip_velocity, gait.knee_velocity, target, passive)
     for k_index, k in enumerate(values):
         start = time_module.perf_counter()
-        runs.append(opensim_static_optimization(
+        options = StaticOptimizationOptions(name=f"so_{k_index}", knee_moment=knee_target,
+                                            max_iterations=max_iterations)
+        # the passive fiber forces and the inertial forces do not involve the EET: those of the
+        # first J serve every J (the same bits as computing them again)
+        run, parts = _static_optimization(
             dataclasses.replace(spec, stiffness=k, engagement_angle=float(engagement_angle)),
-            directory, time=gait.time, hip_angle=hip, knee_angle=knee,
-            hip_velocity=gait.hip_velocity, knee_velocity=gait.knee_velocity, hip_moment=target,
-            passive_moment=passive,
-            options=StaticOptimizationOptions(name=f"so_{k_index}", knee_moment=knee_target,
-                                              max_iterations=max_iterations)))
+            directory, cycle, options, parts)
+        runs.append(run)
         times.append(time_module.perf_counter() - start)
     out = xr.concat(runs, dim="stiffness", coords="minimal", combine_attrs="drop")
     out = out.assign_coords(stiffness=("stiffness", values, {"units": "N·m/rad"}))
