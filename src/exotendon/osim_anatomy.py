@@ -304,7 +304,10 @@ class _Model:
                 return {}
             ind = cc.getIndependentCoordinateNames()
             named |= {ind.get(j) for j in range(ind.getSize())} | {cc.getDependentCoordinateName()}
-        self._matter, slots = self.model.getMatterSubsystem(), {}
+        self._matter, slots, nu, zero = self.model.getMatterSubsystem(), {}, self.state.getNU(), self.osim.Vec3(0.0)
+        # zero forces that _moment_arm copies at every call (a copy costs a third of new vectors)
+        self._no_forces = self.osim.VectorOfSpatialVec(self.model.getBodySet().getSize() + 1, self.osim.SpatialVec(zero, zero))
+        self._no_mobility, self._generalized = self.osim.Vector(nu, 0.0), self.osim.Vector(nu, 0.0)
         for joint, coordinate in (("hip", self.hip), ("knee", self.knee)):
             self.state.updU().setToZero()
             coordinate.setSpeedValue(self.state, 1.0)
@@ -333,13 +336,10 @@ class _Model:
         slots = self.unit_slots if slots is None else slots
         if joint not in slots:
             return path.computeMomentArm(self.state, self.hip if joint == "hip" else self.knee)
-        osim, nu = self.osim, self.state.getNU()
-        forces = osim.VectorOfSpatialVec(self.model.getBodySet().getSize() + 1,
-                                         osim.SpatialVec(osim.Vec3(0.0), osim.Vec3(0.0)))
-        mobility, generalized = osim.Vector(nu, 0.0), osim.Vector(nu, 0.0)
-        path.addInEquivalentForces(self.state, 1.0, forces, mobility)
-        self._matter.multiplyBySystemJacobianTranspose(self.state, forces, generalized)
-        return generalized.get(slots[joint]) + mobility.get(slots[joint])
+        forces, mobility = self.osim.VectorOfSpatialVec(self._no_forces), self.osim.Vector(self._no_mobility)
+        path.addInEquivalentForces(self.state, 1.0, forces, mobility)  # (into the zero copies)
+        self._matter.multiplyBySystemJacobianTranspose(self.state, forces, self._generalized)  # (overwrites it)
+        return self._generalized.get(slots[joint]) + mobility.get(slots[joint])
 
     def _check_signs(self) -> None:
         hip_ = self._lengths(np.array([0.0, 30 * _DEG]), np.zeros(2))

@@ -71,6 +71,24 @@ def subject(request, osim, shared_data):
     return name, shared_data / file, sign, parts
 
 
+@pytest.fixture(scope="module")
+def reference(osim, subject):
+    """:func:`_reference` at :data:`POSES` (read by three tests; computed once per subject, on a
+    freshly opened model as before, so the same bits)."""
+    name, path, sign, parts = subject
+    return _reference(osim, path, sign, parts, POSES)
+
+
+@pytest.fixture(scope="module")
+def samples(osim, subject):
+    """``sample_osim_paths(path, hip, knee)`` at :data:`POSES` with the defaults (right side), read
+    by four tests; one call per subject (each call opens the model afresh: the same bits)."""
+    from exotendon.osim_anatomy import sample_osim_paths
+
+    hip, knee = (np.array(v) * DEG for v in zip(*POSES))
+    return sample_osim_paths(subject[1], hip, knee)
+
+
 def _reference(osim, path, sign, parts, poses):
     """F_max-weighted length, hip and knee moment arm (flexion +) of each lumped muscle."""
     model = osim.Model(str(path))
@@ -94,10 +112,10 @@ def _reference(osim, path, sign, parts, poses):
     return out
 
 
-def test_moment_arms_and_lengths_at_the_six_poses(osim, subject):
+def test_moment_arms_and_lengths_at_the_six_poses(osim, subject, reference):
     name, path, sign, parts = subject
     anatomy = load_anatomy(name)
-    ref = _reference(osim, path, sign, parts, POSES)
+    ref = reference
     hip, knee = (np.array(v) * DEG for v in zip(*POSES))
     lengths = anatomy.paths.length(hip, knee)
     arm_hip, arm_knee = anatomy.paths.moment_arms(hip, knee)
@@ -109,35 +127,26 @@ def test_moment_arms_and_lengths_at_the_six_poses(osim, subject):
         np.testing.assert_array_less(np.abs(arm_knee[m] - r_k), ARM_BAR, err_msg=f"{name} {muscle} knee arm")
 
 
-def test_fast_sampler_equals_opensim_assembly(osim, subject):
+def test_fast_sampler_equals_opensim_assembly(osim, subject, reference, samples):
     """osim_anatomy sets coupled coordinates itself (fast); it must equal OpenSim's assembly.
 
     To 1 µm / 1 µm: OpenSim's assembler meets the Rajagopal patella coupler only to its own
     accuracy (0.5 µm in the rectus femoris length), far inside the 1 mm bar.
     """
-    from exotendon.osim_anatomy import sample_osim_paths
-
-    name, path, sign, parts = subject
-    ref = _reference(osim, path, sign, parts, POSES)
-    hip, knee = (np.array(v) * DEG for v in zip(*POSES))
-    samples = sample_osim_paths(path, hip, knee)
+    ref = reference
     for muscle in MUSCLES:
         for mine, theirs in zip(samples.lumped(muscle), ref[muscle]):
             np.testing.assert_allclose(mine, theirs, rtol=0, atol=1e-6)
 
 
-def test_muscles_that_do_not_cross_the_knee_have_exactly_zero_knee_moment_arms(osim, subject):
+def test_muscles_that_do_not_cross_the_knee_have_exactly_zero_knee_moment_arms(osim, subject, reference, samples):
     """The sampler does not ask OpenSim for the knee moment arm of a part whose path cannot
     reach the knee (osim_anatomy, ``_knee_free_parts``: every point and wrap object on the pelvis
     or femur side of the knee and patella joints): it writes 0. OpenSim's own computeMomentArm
     is exactly 0 there too (the reference here asks it), and the knee-crossing muscles are
     asked and are not 0."""
-    from exotendon.osim_anatomy import sample_osim_paths
-
     name, path, sign, parts = subject
-    ref = _reference(osim, path, sign, parts, POSES)
-    hip, knee = (np.array(v) * DEG for v in zip(*POSES))
-    samples = sample_osim_paths(path, hip, knee)
+    ref = reference
     for muscle in ("iliopsoas", "gluteus_maximus"):
         assert np.all(ref[muscle][2] == 0.0), (name, muscle, ref[muscle][2])
         for part in parts[muscle]:
@@ -147,17 +156,13 @@ def test_muscles_that_do_not_cross_the_knee_have_exactly_zero_knee_moment_arms(o
         np.testing.assert_allclose(samples.lumped(muscle)[2], ref[muscle][2], rtol=0, atol=1e-6)
 
 
-def test_sampled_moment_arms_are_opensims_bit_for_bit(osim, subject):
+def test_sampled_moment_arms_are_opensims_bit_for_bit(osim, subject, samples):
     """The sampler asks OpenSim's computeMomentArm only where it must (osim_anatomy: a moment
     arm about a coordinate no constraint names is read as one entry of J^T F of a unit tension;
     a part that cannot reach the knee gets 0). At the sampler's own poses (hip and knee set, the
     knee's couplers from their functions, no assembly) every part's moment arms are OpenSim's
     computeMomentArm, bit for bit."""
-    from exotendon.osim_anatomy import sample_osim_paths
-
     name, path, sign, parts = subject
-    hip_deg, knee_deg = (np.array(v) for v in zip(*POSES))
-    samples = sample_osim_paths(path, hip_deg * DEG, knee_deg * DEG)
     model = osim.Model(str(path))
     cs, constraints = model.getCoordinateSet(), model.getConstraintSet()
     hip, knee = cs.get("hip_flexion_r"), cs.get("knee_angle_r")
@@ -286,13 +291,13 @@ def test_degrootefregly_muscles_read_the_same(osim, shared_data, tmp_path):
     assert not all(f["meets_error_bars"] for f in fits), "the warning names a muscle that misses"
 
 
-def test_left_side_mirrors_the_right(osim, subject):
+def test_left_side_mirrors_the_right(osim, subject, samples):
     """side="l" finds the _l muscles and coordinates; both shared models are symmetric."""
     from exotendon.osim_anatomy import sample_osim_paths
 
     name, path, sign, parts = subject
     hip, knee = (np.array(v) * DEG for v in zip(*POSES))
-    right = sample_osim_paths(path, hip, knee, side="r")
+    right = samples  # sample_osim_paths(path, hip, knee, side="r"): "r" is the default side
     left = sample_osim_paths(path, hip, knee, side="l")
     for muscle in MUSCLES:
         assert left.parts[muscle] == tuple(p[:-2] + "_l" for p in parts[muscle])
