@@ -454,8 +454,9 @@ def opensim_stiffness_sweep(calibration: Any, stiffness: Sequence[float], *,
     >>> from exotendon.calibration import CalibrationSettings, calibrate
     >>> from exotendon.gait import load_gait
     >>> cal = calibrate(load_gait(), CalibrationSettings(variant="paper", maxiter=5))   # a short run
-    >>> with tempfile.TemporaryDirectory() as d:   # ~1 s per stiffness
-    ...     ds = opensim_stiffness_sweep(cal, [100.0], directory=d)
+    >>> with tempfile.TemporaryDirectory() as d:   # ~0.6 s per stiffness
+    ...     # the short run's muscles cannot balance ~20 samples, where IPOPT fails at any limit
+    ...     ds = opensim_stiffness_sweep(cal, [100.0], directory=d, max_iterations=50)
     >>> ds["activation"].dims
     ('stiffness', 'muscle', 'cycle')
     >>> ds["spring_moment"].max("cycle").round(1).values.tolist()   # as the sweep's M_J
