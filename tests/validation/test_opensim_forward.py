@@ -121,12 +121,13 @@ def test_halved_activations_fail_the_checks(calibration, states):
 
 
 def test_verify_opensim_command_writes_its_outputs(calibration, states, run, tmp_path, capsys, monkeypatch,
-                                                  record_property):
+                                                  record_property, figures_drawn_small):
     # The command simulates J = 30 on the saved calibration: the same run as ``run`` (the same
     # calibration after its JSON round trip, the same sweep row at 30 N·m/rad). Its
     # forward_simulation call is given ``run`` where its inputs are bit-identical to ``run``'s
     # (forward_inputs) instead of integrating the same ~1 CPU-s cycle a second time; any other
-    # call integrates as usual. Everything else of the command runs as it is.
+    # call integrates as usual. Everything else of the command runs as it is (its figure drawn in
+    # full at a small dpi: the test reads which files were written, not their pixels).
     shared = {forward_inputs(calibration, states, STIFFNESS): run}
     real = forward.forward_simulation
     reused = []
