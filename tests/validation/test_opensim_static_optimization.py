@@ -96,15 +96,21 @@ def ours(calibration):
 #:
 #: So the comparisons are the same, and as strict, as with 200.
 THEIRS_MAX_ITERATIONS = 80
-#: IPOPT iteration limit of the knee-balance runs (issue 9): 50. Measured 2026-12-16 against 100
-#: (OpenSim 4.6, both anatomies, J = 0, 200, 600): on the paper's model every variable is
-#: bit-identical; on the subject's anatomy the runs differ only at samples where our
+#: IPOPT iteration limit of the knee-balance runs, per anatomy (issue 9). Measured 2026-12-16
+#: against 100 (OpenSim 4.6, both anatomies, J = 0, 200, 600), at 50: on the paper's model every
+#: variable is bit-identical; on the subject's anatomy the runs differ only at samples where our
 #: knee-balance QP is infeasible (activations, forces, reserves and the failed flags at 36 of
 #: them), which that test does not compare (for the subject it compares forces, reserves and the
 #: knee balance only where our QP is feasible; for the paper's model the balance at every
-#: sample, bit-identical). So the comparison is the same, and as strict, as with 100 (and 200);
-#: ~0.6 CPU-s less. Not lower: at 30 one paper-model sample changes.
-THEIRS_KNEE_BALANCE_MAX_ITERATIONS = 50
+#: sample, bit-identical). So the comparison is the same, and as strict, as with 100 (and 200).
+#:
+#: * paper's model: 50. Not lower: at 30 one sample changes (at 20 the 5 samples at J = 600
+#:   where our QP is infeasible, which its balance check reads); its runs cost the same at 20.
+#: * subject's anatomy: 20 (2026-12-17, ~0.5 CPU-s less than 50): against 50, activations,
+#:   forces and both reserves bit-identical at every sample where our QP is feasible, the only
+#:   samples its comparison reads; they differ at infeasible ones. Not lower: at 15 still
+#:   identical, at 10 ~25 feasible samples per J move.
+THEIRS_KNEE_BALANCE_MAX_ITERATIONS = {"paper": 50, "subject": 20}
 
 
 @pytest.fixture(scope="module")
@@ -138,7 +144,8 @@ def test_knee_balance_mode_matches_opensim_where_feasible(calibration, tmp_path,
     ours_k = sweep(calibration, np.array(STIFFNESS), redistribution="static_optimization",
                    knee_balance=True)
     theirs_k = oi.opensim_stiffness_sweep(calibration, STIFFNESS, knee_balance=True,
-                                          directory=tmp_path, max_iterations=THEIRS_KNEE_BALANCE_MAX_ITERATIONS)
+                                          directory=tmp_path,
+                                          max_iterations=THEIRS_KNEE_BALANCE_MAX_ITERATIONS[calibration.settings.anatomy])
     feasible = ours_k["feasible"].values
     assert feasible.mean() > MIN_KNEE_BALANCE_FEASIBLE[calibration.settings.anatomy]
     f_ours = ours_k["mtu_force"].transpose("stiffness", "muscle", "cycle").values
