@@ -531,12 +531,10 @@ def export_osim(
 
 
 register(app)  # exotendon population, exotendon sensitivity (cli_population)
+register_verify(app)  # `exotendon verify-opensim` (cli_verify.py)
 
 
 # ----------------------------------------------------------------------------- entry point
-
-
-register_verify(app)  # `exotendon verify-opensim` (cli_verify.py)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -548,6 +546,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     Warnings raised during a successful command are printed afterwards, one line each
     (``exotendon: warning: …``); after an error only the error line is printed.
     """
+    try:
+        return _main(argv)
+    finally:
+        if argv is None:  # the program itself, which exits now (after an error or a signal too): the garbage
+            import gc  # collections of its exit leave the objects alive now alone (~0.3 s CPU; the memory goes with it)
+            gc.freeze()
+
+
+def _main(argv: Sequence[str] | None) -> int:
     from typer._click import exceptions as click_exc  # typer's vendored click
 
     command = click_command(app)  # built once per process (cli_options)
@@ -566,10 +573,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         except click_exc.ClickException as exc:
             _error(exc.format_message())
             return EXIT_USAGE
-        except typer.Abort:
-            _error("interrupted")
-            return EXIT_INTERRUPTED
-        except KeyboardInterrupt:
+        except (typer.Abort, KeyboardInterrupt):
             _error("interrupted")
             return EXIT_INTERRUPTED
         except ExotendonError as exc:
@@ -589,10 +593,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         if text not in seen:
             seen.add(text)
             print(text, file=sys.stderr)
-    if argv is None:  # the program itself, which exits now: the garbage collections of its exit
-        import gc  # leave the objects alive now alone (~0.5 s CPU after a run; the memory goes with the process)
-
-        gc.freeze()
     return int(rv) if isinstance(rv, int) else EXIT_OK
 
 

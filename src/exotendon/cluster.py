@@ -121,10 +121,36 @@ class ClusterSettings:
         return self.n_workers or (os.cpu_count() or 1)
 
 
+def _fork_server(preload: Sequence[str]) -> dict[str, str]:
+    """The dask configuration that makes a LocalCluster's nannies fork their workers from
+    multiprocessing's fork server, which imports distributed and ``preload`` once (empty where
+    the platform has no fork server: the default, spawn, stays)."""
+    import multiprocessing
+
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return {}
+    import dask
+    from distributed.utils import get_mp_context
+
+    with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
+        context = get_mp_context()  # distributed sets its own preload list the first time only
+    # the list of the first LocalCluster of the process is the fork server's (started once)
+    modules = [m for m in preload if m != "__main__" and all(part.isidentifier() for part in m.split("."))]
+    context.set_forkserver_preload(["distributed", *modules])  # a module that fails to import is skipped
+    return {"distributed.worker.multiprocessing-method": "forkserver"}
+
+
 @contextlib.contextmanager
-def open_client(settings: ClusterSettings) -> Iterator[Any]:
+def open_client(settings: ClusterSettings, *, preload: Sequence[str] = ()) -> Iterator[Any]:
     """A :class:`distributed.Client` for ``settings`` (None when ``serial``), closed at the end
-    (a LocalCluster started here is shut down too)."""
+    (a LocalCluster started here is shut down too).
+
+    A LocalCluster's workers (a restarted one too) are forked from a fork server (Linux, macOS)
+    that has imported distributed and the modules ``preload`` (dotted names: those of the tasks'
+    functions; :func:`run_blocks` passes its ``evaluate``'s), so each worker starts without
+    importing them again (spawned workers each imported NumPy, xarray and the model, ~1 CPU-s
+    per worker; measured 2026-12-17). The fork server is started by the first LocalCluster of the
+    process, with that cluster's ``preload``, and serves the later ones."""
     if settings.serial:
         yield None
         return
@@ -145,18 +171,19 @@ def open_client(settings: ClusterSettings) -> Iterator[Any]:
     # without the variable; measured 2026-12-16). Our workers keep the rest of the environment.
     environ = {k: v for k, v in dict(dask.config.get("distributed.nanny.pre-spawn-environ", {})).items()
                if k != "MALLOC_TRIM_THRESHOLD_"}
-    with warnings.catch_warnings(), dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
-        warnings.simplefilter("ignore")
-        cluster = LocalCluster(n_workers=settings.local_workers(), threads_per_worker=settings.threads_per_worker,
-                               processes=True, dashboard_address=None, silence_logs=logging.ERROR)
-    try:
-        client = Client(cluster)
+    with dask.config.set(_fork_server(preload)):  # while the cluster lives: a worker may be restarted
+        with warnings.catch_warnings(), dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+            warnings.simplefilter("ignore")
+            cluster = LocalCluster(n_workers=settings.local_workers(), threads_per_worker=settings.threads_per_worker,
+                                   processes=True, dashboard_address=None, silence_logs=logging.ERROR)
         try:
-            yield client
+            client = Client(cluster)
+            try:
+                yield client
+            finally:
+                client.close()
         finally:
-            client.close()
-    finally:
-        cluster.close()
+            cluster.close()
 
 
 def _fingerprint_text(fingerprint: Any) -> str:
@@ -268,7 +295,8 @@ def run_blocks(store: str | Path, template: xr.Dataset, items: Sequence[Any],
     finished = n - sum(r.stop - r.start for r in todo)
     if progress is not None:
         progress(finished, n)
-    with open_client(settings if todo else ClusterSettings(serial=True)) as client:  # nothing left: no cluster
+    with open_client(settings if todo else ClusterSettings(serial=True),  # nothing left: no cluster
+                     preload=[getattr(evaluate, "__module__", None) or "__main__"]) as client:
         if client is None:
             for region in todo:
                 _write(path, evaluate(list(items[region]), *args), dim, region)

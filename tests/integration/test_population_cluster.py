@@ -1,5 +1,9 @@
 """A 2-worker dask LocalCluster in CI (issue 15): a tiny population gives the same Dataset on the
-cluster as in-process; a task whose worker dies is retried and the run completes."""
+cluster as in-process; a task whose worker dies is retried and the run completes.
+
+The two tests of the cluster come last: the module's cluster lives until the module ends, so it
+starts after the commands' tests (in this process, ``[cluster] serial = true``) instead of idling
+through them, and only they need distributed (the others run, and pass, without it)."""
 
 from __future__ import annotations
 
@@ -11,10 +15,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-pytest.importorskip("distributed")
-
-from exotendon.cluster import ClusterSettings, open_client, read_store, run_blocks  # noqa: E402
-from exotendon.population import PopulationSettings, run_population  # noqa: E402
+from exotendon.cluster import ClusterSettings, open_client, read_store, run_blocks
+from exotendon.population import PopulationSettings, run_population
 
 #: A tiny population: 2 subjects, a short calibration, a 3 × 3 map (≈ 10 CPU-s in all).
 TINY = PopulationSettings(subjects=2, popsize=4, maxiter=2, stiffness_stop=40.0, stiffness_step=20.0,
@@ -30,7 +32,10 @@ TINY_TOML = ("[population]\nsubjects = 2\npopsize = 4\nmaxiter = 2\nstiffness_st
 
 @pytest.fixture(scope="module")
 def cluster_client():
-    with open_client(CLUSTER) as client:
+    """The module's 2-worker LocalCluster, as :func:`run_population` starts its own (its workers
+    forked from a fork server that has imported the subjects' module, ``evaluate_subjects``')."""
+    pytest.importorskip("distributed")
+    with open_client(CLUSTER, preload=["exotendon.population.subjects"]) as client:
         yield client
 
 
@@ -50,42 +55,6 @@ def population_command(tmp_path_factory):
     with pytest.MonkeyPatch.context() as mp:  # its figure drawn for real, at 20 dpi (no pixel is read)
         draw_small(mp)
         return main(["population", "--config", str(config), "--out", str(tmp / "pop"), "--quiet"]), tmp
-
-
-def test_population_on_two_workers_equals_serial(tmp_path, cluster_client, population_command):
-    assert len(cluster_client.scheduler_info()["workers"]) == 2
-    on_cluster = run_population(TINY, store=tmp_path / "c.zarr",
-                                cluster=ClusterSettings(scheduler=cluster_client.scheduler.address))
-    code, folder = population_command
-    assert code == 0
-    serial = read_store(folder / "pop.zarr")  # run_population(TINY, cluster=ClusterSettings(serial=True))
-    calibration_time = ["calibration_time"]
-    xr.testing.assert_identical(on_cluster.drop_vars(calibration_time), serial.drop_vars(calibration_time))
-    assert (on_cluster["error"].values == "").all() and on_cluster["done"].values.all()
-    assert np.isfinite(on_cluster["energy"].values).all()
-
-
-def _die_once(items, marker):
-    """Kill this worker the first time it runs (the marker file says it has), then square."""
-    marker = Path(marker)
-    if not marker.exists():
-        marker.write_text(str(os.getpid()))
-        os._exit(1)
-    x = np.asarray(items, dtype=float)
-    return xr.Dataset({"y": ("item", x**2), "error": ("item", np.full(x.size, "", dtype="<U8"))})
-
-
-def test_a_dead_worker_is_retried(tmp_path, cluster_client):
-    import cloudpickle
-
-    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers need not import the tests
-    template = xr.Dataset({"y": ("item", np.full(4, np.nan)), "error": ("item", np.full(4, "", dtype="<U8"))})
-    marker = tmp_path / "died"
-    ds = run_blocks(tmp_path / "d.zarr", template, list(range(4)), _die_once, args=(str(marker),), block_size=2,
-                    settings=ClusterSettings(scheduler=cluster_client.scheduler.address, retries=2))
-    assert marker.exists()  # a worker did die
-    np.testing.assert_array_equal(ds["y"].values, np.arange(4.0) ** 2)
-    assert ds["done"].values.all()
 
 
 def test_population_and_robust_design_commands(tmp_path, capsys, population_command, figures_drawn_small):
@@ -133,3 +102,39 @@ def test_sensitivity_command(tmp_path, figures_drawn_small):
     ds = xr.open_dataset(out / "sensitivity.nc")
     assert ds["x"].shape == (72, 16) and np.isfinite(ds["optimal_stiffness"].values).all()
     assert (out / "figures" / "sensitivity.png").is_file() and (out / "report.html").is_file()
+
+
+def test_population_on_two_workers_equals_serial(tmp_path, cluster_client, population_command):
+    assert len(cluster_client.scheduler_info()["workers"]) == 2
+    on_cluster = run_population(TINY, store=tmp_path / "c.zarr",
+                                cluster=ClusterSettings(scheduler=cluster_client.scheduler.address))
+    code, folder = population_command
+    assert code == 0
+    serial = read_store(folder / "pop.zarr")  # run_population(TINY, cluster=ClusterSettings(serial=True))
+    calibration_time = ["calibration_time"]
+    xr.testing.assert_identical(on_cluster.drop_vars(calibration_time), serial.drop_vars(calibration_time))
+    assert (on_cluster["error"].values == "").all() and on_cluster["done"].values.all()
+    assert np.isfinite(on_cluster["energy"].values).all()
+
+
+def _die_once(items, marker):
+    """Kill this worker the first time it runs (the marker file says it has), then square."""
+    marker = Path(marker)
+    if not marker.exists():
+        marker.write_text(str(os.getpid()))
+        os._exit(1)
+    x = np.asarray(items, dtype=float)
+    return xr.Dataset({"y": ("item", x**2), "error": ("item", np.full(x.size, "", dtype="<U8"))})
+
+
+def test_a_dead_worker_is_retried(tmp_path, cluster_client):
+    import cloudpickle
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers need not import the tests
+    template = xr.Dataset({"y": ("item", np.full(4, np.nan)), "error": ("item", np.full(4, "", dtype="<U8"))})
+    marker = tmp_path / "died"
+    ds = run_blocks(tmp_path / "d.zarr", template, list(range(4)), _die_once, args=(str(marker),), block_size=2,
+                    settings=ClusterSettings(scheduler=cluster_client.scheduler.address, retries=2))
+    assert marker.exists()  # a worker did die
+    np.testing.assert_array_equal(ds["y"].values, np.arange(4.0) ** 2)
+    assert ds["done"].values.all()

@@ -86,19 +86,44 @@ def results(study_folder):
     return read_results(study_folder / "results.nc")
 
 
-class Page:
-    """An open report page, with the console errors and the requests it made."""
+@pytest.fixture(scope="module")
+def tab(chromium):
+    """The module's browser tab (1280 × 1000): each :class:`Page` loads its page afresh in it.
+    A new tab per page cost the browser twice the CPU of a new document in this one (a new
+    renderer process, and the window's top-chrome WebUI renderer: ~1.0 against ~0.5 CPU-s per
+    page; measured 2026-12-17)."""
+    t = chromium.new_page(viewport={"width": 1280, "height": 1000})
+    yield t
+    t.close()
 
-    def __init__(self, browser, path: Path):
+
+class Page:
+    """A report page loaded afresh in ``tab``, with the console errors and the requests it made.
+
+    Afresh as in a new tab: a new document (DOM, scripts, their state) after about:blank, so that
+    nothing of the tab's last document is restored (form state, scroll position), with the mouse
+    back at (0, 0), where a new tab has it. :meth:`close` stops recording."""
+
+    def __init__(self, tab, path: Path):
         self.errors: list[str] = []
         self.requests: list[str] = []
-        self.page = browser.new_page(viewport={"width": 1280, "height": 1000})
-        self.page.on("console", lambda m: self.errors.append(f"console.{m.type}: {m.text}") if m.type in ("error", "warning") else None)
-        self.page.on("pageerror", lambda e: self.errors.append(f"page error: {e}"))
-        self.page.on("request", lambda r: self.requests.append(r.url))
+        self.page = tab
+        tab.goto("about:blank")
+        tab.mouse.move(0, 0)
+        self._listeners = [
+            ("console", lambda m: self.errors.append(f"console.{m.type}: {m.text}") if m.type in ("error", "warning") else None),
+            ("pageerror", lambda e: self.errors.append(f"page error: {e}")),
+            ("request", lambda r: self.requests.append(r.url)),
+        ]
+        for event, listener in self._listeners:
+            tab.on(event, listener)
         self.url = path.resolve().as_uri()
         self.page.goto(self.url)
         self.page.wait_for_selector("html[data-ready='1']", timeout=20000)
+
+    def close(self) -> None:
+        for event, listener in self._listeners:
+            self.page.remove_listener(event, listener)
 
     def js(self, expression: str, arg=None):
         return self.page.evaluate(expression, arg)
@@ -112,10 +137,10 @@ class Page:
 
 
 @pytest.fixture()
-def page(chromium, study_folder):
-    p = Page(chromium, study_folder / "report.html")
+def page(tab, study_folder):
+    p = Page(tab, study_folder / "report.html")
     yield p
-    p.page.close()
+    p.close()
 
 
 def _scale(p: Page, var: str, block: str = "cycle_series", muscle: int | None = None) -> float:
@@ -296,7 +321,7 @@ def test_screenshot_at_the_optimum(page, tmp_path):
     shutil.copyfile(shot, ARTIFACTS / "report_optimum.png")
 
 
-def test_design_map_cell_sets_the_slider_and_the_engagement_angle(chromium, default_calibration, study_folder, results,
+def test_design_map_cell_sets_the_slider_and_the_engagement_angle(tab, default_calibration, study_folder, results,
                                                                    tmp_path):
     import json
 
@@ -308,7 +333,7 @@ def test_design_map_cell_sets_the_slider_and_the_engagement_angle(chromium, defa
     summary = json.loads((study_folder / "summary.json").read_text())
     path = tmp_path / "report_design.html"
     path.write_text(render_report(summary, report_payload(sweep, summary, timeseries=ts, design=dm)), encoding="utf-8")
-    p = Page(chromium, path)
+    p = Page(tab, path)
     try:
         assert p.errors == [] and p.requests == [p.url]
         cell = p.page.locator("#design-map rect.cell[data-j='500'][data-theta='5']")
@@ -331,4 +356,4 @@ def test_design_map_cell_sets_the_slider_and_the_engagement_angle(chromium, defa
         p.page.locator("#design-map svg").press("ArrowUp")
         assert p.js("window.exotendonReport.state.theta") == pytest.approx(10.0)
     finally:
-        p.page.close()
+        p.close()

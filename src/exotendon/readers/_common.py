@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from .._files import refuse_special_file
 from ..errors import ExotendonError, GaitDataError
@@ -336,6 +335,8 @@ def window_samples(
             f"{path}: {what} {t_start:.6g}–{t_end:.6g} s holds {inside} samples; "
             f"expected at least {MIN_SAMPLES}"
         )
+    from scipy.interpolate import CubicSpline  # here: scipy.interpolate only where a window is resampled
+
     spline = CubicSpline(time, values, axis=-1, extrapolate=True)
     return spline(np.clip(targets, time[0], time[-1]))
 
