@@ -98,9 +98,12 @@ def test_a_normal_run_never_imports_opensim(gait):
     import subprocess
     import sys
 
+    # gc.freeze() after the print: the garbage collections of the interpreter's exit (~0.25 CPU-s)
+    # are skipped, as `exotendon` itself does (cli.main); nothing is checked after the print
     code = ("import sys; from exotendon.gait import load_gait; from exotendon.calibration import calibrate; "
             "from exotendon.calibration import CalibrationSettings; "
-            "calibrate(load_gait(), CalibrationSettings(maxiter=2, popsize=4)); print('opensim' in sys.modules)")
+            "calibrate(load_gait(), CalibrationSettings(maxiter=2, popsize=4)); print('opensim' in sys.modules); "
+            "import gc; gc.freeze()")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip().splitlines()[-1] == "False"
 
