@@ -130,14 +130,20 @@ def _fork_server(preload: Sequence[str]) -> dict[str, str]:
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return {}
     import dask
-    from distributed.utils import get_mp_context
 
-    with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
-        context = get_mp_context()  # distributed sets its own preload list the first time only
-    # the list of the first LocalCluster of the process is the fork server's (started once)
+    method = {"distributed.worker.multiprocessing-method": "forkserver"}
+    try:
+        from distributed.utils import get_mp_context
+    except ImportError:  # an older distributed: its context was made when it was imported (spawn stays)
+        pass
+    else:
+        with dask.config.set(method):
+            get_mp_context()  # distributed sets its own preload list (the first time only): ours replaces it
+    # the list of the first LocalCluster of the process is the fork server's (started once); a
+    # module that fails to import there is skipped
     modules = [m for m in preload if m != "__main__" and all(part.isidentifier() for part in m.split("."))]
-    context.set_forkserver_preload(["distributed", *modules])  # a module that fails to import is skipped
-    return {"distributed.worker.multiprocessing-method": "forkserver"}
+    multiprocessing.get_context("forkserver").set_forkserver_preload(["distributed", *modules])
+    return method
 
 
 @contextlib.contextmanager
