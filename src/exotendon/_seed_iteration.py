@@ -308,10 +308,10 @@ class SeedState:
         self.shortfall, self.branch, self.change = outputs.shortfall, outputs.branch, outputs.change
         self.high = ws.high[:size].reshape(shape)
         self.high[...] = template.high
-        # every cell's L_T, L_M and V_M start as the calibration's (a moved cell overwrites its own)
-        for field, row in ((self.out.tendon_length, _jit.T_TENDON), (self.out.fiber_length, _jit.T_FIBER),
-                           (self.out.fiber_velocity, _jit.T_VELOCITY)):
-            field[...] = template.state[row]
+        # every cell's L_M starts as the calibration's (a moved cell overwrites its own; the fd4
+        # stencils read it); L_T and V_M are the calibration's only where the iteration wrote no
+        # value of the cell's own, written there by finish (_seed_jit.finish_cells)
+        self.out.fiber_length[...] = template.state[_jit.T_FIBER]
         self.cos, self.fl, self.fpe, self.fv = ws.cos[:size], ws.fl[:size], ws.fpe[:size], ws.fv[:size]
         self.flags = ws.flags[:size]
         self.flags.fill(0)
@@ -397,7 +397,7 @@ class SeedState:
         self.feasible = self.outputs.feasible
         _jit.finish_cells(self.force, shortfall, self.flags, self.cos, self.fl, self.fpe, t, f.fmax, f.vmax, f.vmt,
                           balance_tolerance, self.tolerance, o.activation, o.fiber_power, o.mtu_power,
-                          o.metabolic_power, self.feasible)
+                          o.metabolic_power, self.feasible, o.tendon_length, o.fiber_velocity)
         ever, count = idx["ever"], self.n_ever
         vnorm = idx["vnorm"]
         _jit.metabolic_list(ever, count, o.fiber_velocity.reshape(-1), f.vmax, vnorm)

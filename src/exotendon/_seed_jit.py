@@ -71,11 +71,13 @@ def slack_fill(rows, m_j, dirty, slack, fmax, moment, force, shortfall, branch, 
     _, m, n = moment.shape
     moved = 0
     for r in rows:
-        # every sample gets the slack result (contiguous copies); the rule overwrites the others
+        # only the slack samples get the slack result: the rule writes every other sample's
+        # moments and forces (all of them are dirty, none certified yet)
         for i in range(m):
             for s in range(n):
-                moment[r, i, s] = moment0[i, s]
-                force[r, i, s] = force0[i, s]
+                if m_j[r, s] == 0.0:
+                    moment[r, i, s] = moment0[i, s]
+                    force[r, i, s] = force0[i, s]
         worst = 0.0
         count = 0
         for s in range(n):
@@ -295,13 +297,16 @@ T_ACTIVATION, T_TENDON, T_FIBER, T_VELOCITY, T_FIBER_POWER, T_MTU_POWER, T_METAB
 
 @njit(**_J)
 def finish_cells(force, shortfall, flags, cos_all, fl_all, fpe_all, template, fmax, vmax, vmt, balance_tolerance,
-                 activation_tolerance, activation, fiber_power, mtu_power, metabolic, feasible):
+                 activation_tolerance, activation, fiber_power, mtu_power, metabolic, feasible, tendon_length,
+                 fiber_velocity):
     """The activation and powers of every cell (K, M, N) but those with their own fiber velocity
     (:func:`finish_velocity_cells`): the ``template``'s (12, M, N) where nothing moved, else
-    computed at the cell's force and own length state (every cell's L_T, L_M and V_M are in the
-    state's arrays already: the calibration's, or the cell's own where it moved); and
-    ``feasible`` (K, N) = |shortfall| ≤ ``balance_tolerance`` and those activations in [0, 1] to
-    ``activation_tolerance``."""
+    computed at the cell's force and own length state (L_M is in the state's array already: the
+    calibration's, or the cell's own where it moved); the ``template``'s L_T into ``tendon_length``
+    where the cell did not move and its V_M into ``fiber_velocity`` where the cell has no fiber
+    velocity of its own (the others were written by the iteration: each array written once per
+    cell, not filled first and overwritten); and ``feasible`` (K, N) = |shortfall| ≤
+    ``balance_tolerance`` and those activations in [0, 1] to ``activation_tolerance``."""
     k, m, n = force.shape
     lo, hi = -activation_tolerance, 1.0 + activation_tolerance
     for r in range(k):
@@ -312,8 +317,11 @@ def finish_cells(force, shortfall, flags, cos_all, fl_all, fpe_all, template, fm
             for s in range(n):
                 cell = c0 + s
                 f = flags[cell]
+                if not f & MOVED:
+                    tendon_length[r, i, s] = template[T_TENDON, i, s]
                 if f & VELOCITY:
                     continue
+                fiber_velocity[r, i, s] = template[T_VELOCITY, i, s]
                 if f & MOVED:
                     a, p_f, p_mtu, p_me = _finish(force[r, i, s], cos_all[cell], fpe_all[cell], fl_all[cell],
                                                   template[T_FV, i, s], template[T_VELOCITY, i, s],
