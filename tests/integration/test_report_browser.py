@@ -143,6 +143,69 @@ def page(tab, study_folder):
     p.close()
 
 
+def _read_tables(p: Page) -> dict:
+    """What test_text_tables_match_results_nc reads, after it sets the slider to index 10."""
+    p.js("window.exotendonReport.setIndex(10)")
+    out = {"j": p.stiffness(), "tables": {}, "scales": {}}
+    n_muscles = len(p.js("window.exotendonReport.data.muscles"))
+    for var in CYCLE_VARS:
+        out["tables"][var] = _table(p, f"table-{var}")
+        out["scales"][var] = [_scale(p, var, muscle=i) for i in range(n_muscles)]
+    out["tables"]["joint_moment"] = _table(p, "table-joint_moment")
+    for var in ("assistance_moment", "biological_moment"):
+        out["scales"][var] = _scale(p, var, "joint_series")
+    out["tables"]["energy"] = _table(p, "table-energy")
+    for var in ("total_metabolic_energy", "metabolic_energy"):
+        out["scales"][var] = float(p.js("(v) => window.exotendonReport.data.energy[v].scale", var))
+    out["summary"] = p.page.locator("#selection-summary").text_content()
+    return out
+
+
+def _read_hover(p: Page) -> dict:
+    """What test_hover_shows_value_and_unit reads: the tooltip at x = 50 % of the gait cycle."""
+    box = p.page.locator("#chart-mtu_force svg").bounding_box()
+    # x = 50 % of the gait cycle: viewBox 560 wide, plot from 64 to 546
+    x = box["x"] + (64 + 0.5 * (546 - 64)) / 560 * box["width"]
+    p.page.mouse.move(x, box["y"] + box["height"] / 2)
+    tip = p.page.locator("#chart-mtu_force .tooltip")
+    text = tip.inner_text()  # one line per series (<br>)
+    return {"visible": tip.is_visible(), "text": text, "j": p.stiffness(), "scale": _scale(p, "mtu_force", muscle=0)}
+
+
+def _read_optimum_screenshot(p: Page) -> dict:
+    """What test_screenshot_at_the_optimum reads: the index after the best-stiffness button, the PNG."""
+    p.page.locator("#to-optimum").click()
+    index, initial = p.index, p.js("window.exotendonReport.data.initial_index")
+    return {"index": index, "initial_index": initial, "png": p.page.screenshot(full_page=False)}
+
+
+@pytest.fixture(scope="module")
+def read_once(tab, study_folder):
+    """One load of report.html for the tests that only read it: what each of them reads, recorded
+    in the order a fresh page would see it (the opening state; the best-stiffness button and the
+    screenshot; the tooltip at the opening stiffness; the tables at index 10).
+
+    Each of these tests loaded the page afresh only to read it (~0.5 CPU-s of browser per load).
+    The console errors and requests are recorded over the whole visit (the load and everything
+    the reads did): a superset of what each test's own load saw. The tests that move the
+    slider or the muscle toggles and then check the drawing (slider, toggle, design map) keep a
+    fresh page of their own."""
+    p = Page(tab, study_folder / "report.html")
+    try:
+        at_load = {
+            "decimated": p.js("window.exotendonReport.data.decimation.decimated"),
+            "n_stiffness": p.js("window.exotendonReport.data.stiffness.length"),
+            "stiffness": p.stiffness(),
+            "aria_valuetext": p.page.locator("#stiffness").get_attribute("aria-valuetext"),
+        }
+        recorded = {"load": at_load, "screenshot": _read_optimum_screenshot(p), "hover": _read_hover(p),
+                    "tables": _read_tables(p)}
+    finally:
+        p.close()
+    recorded.update(errors=p.errors, requests=p.requests, url=p.url)
+    return recorded
+
+
 def _scale(p: Page, var: str, block: str = "cycle_series", muscle: int | None = None) -> float:
     """The quantization step of ``var`` at the selected stiffness (of one muscle's curve, or the
     largest over the muscles)."""
@@ -205,15 +268,16 @@ def test_without_a_browser_it_skips_or_fails_under_ci(monkeypatch, ci):
         _no_browser("no Chromium at /nowhere")
 
 
-def test_page_loads_offline_without_console_errors(page, results):
+def test_page_loads_offline_without_console_errors(read_once, results):
     sweep, _ = results
-    assert page.errors == []
-    assert page.requests == [page.url]  # the file itself, nothing else
-    assert page.js("window.exotendonReport.data.decimation.decimated") is False
-    assert page.js("window.exotendonReport.data.stiffness.length") == sweep.sizes["stiffness"] == 101
+    page = read_once["load"]
+    assert read_once["errors"] == []
+    assert read_once["requests"] == [read_once["url"]]  # the file itself, nothing else
+    assert page["decimated"] is False
+    assert page["n_stiffness"] == sweep.sizes["stiffness"] == 101
     # it opens at the best grid stiffness
-    assert page.stiffness() == pytest.approx(float(sweep["optimal_stiffness"].attrs["grid_stiffness"]))
-    assert page.page.locator("#stiffness").get_attribute("aria-valuetext") == f"J = {page.stiffness():g} N·m/rad"
+    assert page["stiffness"] == pytest.approx(float(sweep["optimal_stiffness"].attrs["grid_stiffness"]))
+    assert page["aria_valuetext"] == f"J = {page['stiffness']:g} N·m/rad"
 
 
 def test_slider_moves_the_plotted_data_to_results_nc(page, results):
@@ -249,38 +313,37 @@ def test_slider_moves_the_plotted_data_to_results_nc(page, results):
     assert float(marker.get_attribute("data-x")) == grid[-1]
 
 
-def test_text_tables_match_results_nc(page, results):
+def test_text_tables_match_results_nc(read_once, results):
     sweep, _ = results
-    page.js("window.exotendonReport.setIndex(10)")
-    j = page.stiffness()
+    read = read_once["tables"]  # after setIndex(10)
+    j = read["j"]
     assert j == 100.0
     muscles = [str(m) for m in sweep["muscle"].values]
     for var in CYCLE_VARS:
-        head, cells = _table(page, f"table-{var}")
+        head, cells = read["tables"][var]
         assert len(head) == 1 + len(muscles) and head[0] == "gait cycle (%)"
         np.testing.assert_allclose(cells[:, 0], sweep["cycle"].values, rtol=TABLE_RTOL)
         for i, m in enumerate(muscles):
             want = sweep[var].sel(stiffness=j, muscle=m).values
-            _close_to_table(cells[:, 1 + i], want, _scale(page, var, muscle=i), f"table {var} {m}")
+            _close_to_table(cells[:, 1 + i], want, read["scales"][var][i], f"table {var} {m}")
         units = sweep[var].attrs["units"]
         if units != "1":
             assert head[1].endswith(f"({units})")
-    head, cells = _table(page, "table-joint_moment")
+    head, cells = read["tables"]["joint_moment"]
     for i, var in enumerate(("assistance_moment", "biological_moment")):
-        _close_to_table(cells[:, 1 + i], sweep[var].sel(stiffness=j).values, _scale(page, var, "joint_series"),
-                        f"table {var}")
+        _close_to_table(cells[:, 1 + i], sweep[var].sel(stiffness=j).values, read["scales"][var], f"table {var}")
     np.testing.assert_allclose(cells[:, 3], sweep["target_hip_moment"].values, rtol=TABLE_RTOL,
                                atol=float(np.abs(sweep["target_hip_moment"]).max()) / 4e4)
-    head, cells = _table(page, "table-energy")
+    head, cells = read["tables"]["energy"]
     assert cells.shape == (1, 2 + len(muscles)) and cells[0, 0] == j
     # the energy block is quantized over the whole grid (one scale per variable, payload.quantized)
-    energy_step = page.js("(v) => window.exotendonReport.data.energy[v].scale", "total_metabolic_energy")
+    energy_step = read["scales"]["total_metabolic_energy"]
     _close_to_table(cells[0, 1:2], np.array([float(sweep["total_metabolic_energy"].sel(stiffness=j))]),
                     float(energy_step), "energy table total")
-    muscle_step = page.js("(v) => window.exotendonReport.data.energy[v].scale", "metabolic_energy")
+    muscle_step = read["scales"]["metabolic_energy"]
     _close_to_table(cells[0, 2:], sweep["metabolic_energy"].sel(stiffness=j).values, float(muscle_step),
                     "energy table per muscle")
-    summary = page.page.locator("#selection-summary").text_content()
+    summary = read["summary"]
     assert f"{float(sweep['total_metabolic_energy'].sel(stiffness=j)):.4g} J" in summary
 
 
@@ -294,27 +357,23 @@ def test_muscle_toggle_hides_its_lines_and_columns(page):
     assert page.page.locator("#table-mtu_force thead th").count() == 5
 
 
-def test_hover_shows_value_and_unit(page, results):
+def test_hover_shows_value_and_unit(read_once, results):
     sweep, _ = results
-    box = page.page.locator("#chart-mtu_force svg").bounding_box()
-    # x = 50 % of the gait cycle: viewBox 560 wide, plot from 64 to 546
-    x = box["x"] + (64 + 0.5 * (546 - 64)) / 560 * box["width"]
-    page.page.mouse.move(x, box["y"] + box["height"] / 2)
-    tip = page.page.locator("#chart-mtu_force .tooltip")
-    text = tip.inner_text()  # one line per series (<br>)
-    assert tip.is_visible() and "gait cycle = 50 %" in text
-    j = page.stiffness()
+    read = read_once["hover"]  # the tooltip at x = 50 % of the gait cycle, at the opening stiffness
+    text = read["text"]  # one line per series (<br>)
+    assert read["visible"] and "gait cycle = 50 %" in text
+    j = read["j"]
     f = float(sweep["mtu_force"].sel(stiffness=j, muscle="iliopsoas", cycle=50.0))
     shown = re.search(r"Iliopsoas: ([-+\d.e]+) N$", text, re.M)
     assert shown, text
-    _close_to_table(np.array([float(shown.group(1))]), np.array([f]), _scale(page, "mtu_force", muscle=0), "tooltip")
+    _close_to_table(np.array([float(shown.group(1))]), np.array([f]), read["scale"], "tooltip")
 
 
-def test_screenshot_at_the_optimum(page, tmp_path):
-    page.page.locator("#to-optimum").click()
-    assert page.index == page.js("window.exotendonReport.data.initial_index")
+def test_screenshot_at_the_optimum(read_once, tmp_path):
+    read = read_once["screenshot"]  # after a click on the best-stiffness button
+    assert read["index"] == read["initial_index"]
     shot = tmp_path / "report_optimum.png"
-    page.page.screenshot(path=str(shot), full_page=False)
+    shot.write_bytes(read["png"])
     data = shot.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
     ARTIFACTS.mkdir(exist_ok=True)
