@@ -69,11 +69,19 @@ def study_folder(tmp_path_factory, default_calibration, default_sweep):
     from exotendon.config import StudySettings
     from exotendon.study import Study
 
-    from tests.conftest import stub_savefig
+    from exotendon import plots
+
+    from tests.conftest import TINY_PNG
+
+    def not_drawn(make, data, path, dpi):  # plots._draw without the figure: TINY_PNG at its path
+        Path(path).write_bytes(TINY_PNG)
 
     folder = tmp_path_factory.mktemp("browser") / "run"
-    with pytest.MonkeyPatch.context() as mp:  # the page does not show figures/*.png: not drawn
-        stub_savefig(mp)
+    # the page does not show figures/*.png: not drawn, nor made (~0.07 CPU-s a figure; the figure
+    # functions on the default study are run by the end-to-end tests). The folder's other files
+    # (results.nc, summary.json, report.html) are those of a run that draws them.
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(plots, "_draw", not_drawn)
         Study.from_results(default_calibration, default_sweep, StudySettings()).save(folder)
     return folder
 
