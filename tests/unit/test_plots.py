@@ -409,7 +409,11 @@ def test_draw_all_runs_every_job_once_and_a_failing_job_raises_here(tmp_path):
 def test_fixed_margins_keep_every_label_inside_the_figure_and_panels_apart():
     """The fixed layout (no constrained layout), on the figures of each kind of grid (2 × 2 panels,
     2 × 4 with a colorbar, 2 × 3 with legends, one panel with a right-hand axis): no axis label,
-    tick label or title falls outside the figure, and no two panels' labels overlap."""
+    tick label or title falls outside the figure, and no two panels' labels overlap.
+
+    The layout is that of a drawing (``draw_without_rendering``: the same pass, ticks, tick labels
+    and their positions, without rasterizing the pixels, which no box depends on: ~0.45 of
+    1.2 CPU-s; the boxes are the same, to the last bit, as after ``fig.draw(renderer)``)."""
     sw, ts = synthetic_sweep(), synthetic_timeseries()
     for spec in plots.FIGURES:
         if not spec.stem.startswith(("fig05", "fig11", "fig12", "fig13")):
@@ -417,7 +421,7 @@ def test_fixed_margins_keep_every_label_inside_the_figure_and_panels_apart():
         fig = spec.make(ts if spec.needs == "timeseries" else sw)
         assert fig.get_layout_engine() is None
         renderer = fig.canvas.get_renderer()
-        fig.draw(renderer)
+        fig.draw_without_rendering()
         boxes = [ax.get_tightbbox(renderer) for ax in fig.axes if ax.get_visible()]
         for box in boxes:
             assert box.x0 >= -1 and box.y0 >= -1 and box.x1 <= fig.bbox.width + 1 and box.y1 <= fig.bbox.height + 1, (
