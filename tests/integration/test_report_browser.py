@@ -155,13 +155,13 @@ def _read_tables(p: Page) -> dict:
     """What test_text_tables_match_results_nc reads, after it sets the slider to index 10."""
     p.js("window.exotendonReport.setIndex(10)")
     out = {"j": p.stiffness(), "tables": {}, "scales": {}}
-    n_muscles = len(p.js("window.exotendonReport.data.muscles"))
+    scales = _scales(p)
     for var in CYCLE_VARS:
         out["tables"][var] = _table(p, f"table-{var}")
-        out["scales"][var] = [_scale(p, var, muscle=i) for i in range(n_muscles)]
+        out["scales"][var] = [_step(scales, var, muscle=i) for i in range(scales[("cycle_series", var)].size)]
     out["tables"]["joint_moment"] = _table(p, "table-joint_moment")
     for var in ("assistance_moment", "biological_moment"):
-        out["scales"][var] = _scale(p, var, "joint_series")
+        out["scales"][var] = _step(scales, var, "joint_series")
     out["tables"]["energy"] = _table(p, "table-energy")
     for var in ("total_metabolic_energy", "metabolic_energy"):
         out["scales"][var] = float(p.js("(v) => window.exotendonReport.data.energy[v].scale", var))
@@ -223,6 +223,22 @@ def _scale(p: Page, var: str, block: str = "cycle_series", muscle: int | None = 
     return float(steps.max() if muscle is None else steps[muscle])
 
 
+def _scales(p: Page) -> dict[tuple[str, str], np.ndarray]:
+    """The quantization steps of every series of the cycle and joint blocks at the selected
+    stiffness, read in one call: ``{(block, var): steps}`` (what :func:`_scale` reads one by one)."""
+    steps = p.js("() => { const R = window.exotendonReport, out = {};"
+                 " for (const b of ['cycle_series', 'joint_series']) for (const s of R.data[b]) {"
+                 " const key = b + '/' + s.name; if (!(key in out) && s.scale) out[key] = s.scale[R.state.index]; }"
+                 " return out; }")
+    return {tuple(key.split("/", 1)): np.atleast_1d(np.asarray(v, dtype=float)) for key, v in steps.items()}
+
+
+def _step(scales: dict, var: str, block: str = "cycle_series", muscle: int | None = None) -> float:
+    """:func:`_scale` from the steps :func:`_scales` read."""
+    steps = scales[(block, var)]
+    return float(steps.max() if muscle is None else steps[muscle])
+
+
 def _close_to_table(cells: np.ndarray, want: np.ndarray, step: float, what: str) -> None:
     """|table − results.nc| ≤ half a quantization step + the table's 4-digit rounding."""
     err = np.abs(cells - want)
@@ -233,16 +249,17 @@ def _close_to_table(cells: np.ndarray, want: np.ndarray, step: float, what: str)
 def _check_plotted(p: Page, sweep: xr.Dataset, j: float) -> None:
     """The page's plotted cycle curves equal results.nc at stiffness ``j`` (all muscles shown)."""
     plotted = p.js("window.exotendonReport.plotted")
+    scales = _scales(p)
     cycle = sweep["cycle"].values
     for var in CYCLE_VARS:
         got = plotted[var]
         np.testing.assert_allclose(got["x"], cycle, rtol=0, atol=1e-12)
         for i, m in enumerate(sweep["muscle"].values):
-            tol = 0.5 * _scale(p, var, muscle=i) * (1 + 1e-9)
+            tol = 0.5 * _step(scales, var, muscle=i) * (1 + 1e-9)
             want = sweep[var].sel(stiffness=j, muscle=m).values
             np.testing.assert_allclose(got["series"][str(m)], want, rtol=0, atol=tol, err_msg=f"{var} {m} at J = {j}")
     for var in ("assistance_moment", "biological_moment"):
-        tol = 0.5 * _scale(p, var, "joint_series")
+        tol = 0.5 * _step(scales, var, "joint_series")
         np.testing.assert_allclose(plotted["joint_moment"]["series"][var], sweep[var].sel(stiffness=j).values,
                                    rtol=0, atol=tol * (1 + 1e-9), err_msg=f"{var} at J = {j}")
 
