@@ -20,6 +20,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from exotendon import curves as cv
+from exotendon.curves import degroote2016
 from exotendon.errors import ParameterError
 
 KEY_TOL = 1e-12
@@ -157,6 +158,41 @@ def test_degroote2016_active_force_length_peak():
     i = int(np.argmax(f))
     assert lt[i] == pytest.approx(1.01329, abs=1e-4)
     assert f[i] == pytest.approx(1.0010734, abs=1e-6)
+
+
+def _degroote2016_gaussians_broadcast(x):
+    """OpenSim's three f_L terms and their derivatives as one (..., 3) broadcast (the form
+    degroote2016.py had before it evaluated them term by term in place)."""
+    b = degroote2016.DEGROOTE2016_FL_B
+    xe = np.asarray(x, dtype=float)[..., None]
+    b1, b2, b3, b4 = b[:, 0], b[:, 1], b[:, 2], b[:, 3]
+    s = b3 + b4 * xe
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = b1 * np.exp(-0.5 * (xe - b2) ** 2 / s**2)
+        dg = g * (b2 - xe) * (b3 + b2 * b4) / s**3
+    return np.where(s == 0.0, 0.0, g).sum(axis=-1), np.where(s == 0.0, 0.0, dg).sum(axis=-1)
+
+
+@pytest.mark.parametrize("shape", [(), (1,), (7,), (3, 5), (2, 4, 101)])
+def test_degroote2016_active_force_length_same_bits_as_broadcast(shape):
+    """The term-by-term in-place f_L and df_L/dl̃ equal the broadcast formula bit for bit (every
+    shape, a dense grid with the zero widths, 0, NaN and ±inf): the calibrations depend on it."""
+    b = degroote2016.DEGROOTE2016_FL_B
+    special = np.array([0.0, -0.0, np.nan, np.inf, -np.inf, 1e300, -1e300, 5e-324,
+                        *(-b[:2, 2] / b[:2, 3])])  # the two zero widths
+    grid = np.concatenate([special, np.linspace(-1.0, 3.0, 40001), np.random.default_rng(1).uniform(0, 2, 20000)])
+    n = int(np.prod(shape))
+    for start in range(0, grid.size - n, max(n, 1) * 97 + 1):
+        x = grid[start:start + n].reshape(shape)
+        fl, dfl = _degroote2016_gaussians_broadcast(x)
+        got, dgot = cv.degroote2016_active_force_length(x), cv.degroote2016_active_force_length_derivative(x)
+        assert np.shape(got) == np.shape(fl) and np.shape(dgot) == np.shape(dfl)
+        assert np.array_equal(got, fl, equal_nan=True) and np.array_equal(dgot, dfl, equal_nan=True)
+    for x in (grid, grid[:grid.size // 7 * 7].reshape(-1, 7)):
+        fl, dfl = _degroote2016_gaussians_broadcast(x)
+        assert np.array_equal(cv.degroote2016_active_force_length(x), fl, equal_nan=True)
+        assert np.array_equal(cv.degroote2016_active_force_length_derivative(x), dfl, equal_nan=True)
+        assert np.array_equal(np.signbit(cv.degroote2016_active_force_length(x)), np.signbit(fl))
 
 
 def test_tendon_strain_at_one_norm_force_both_sets():

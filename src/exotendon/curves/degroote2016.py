@@ -91,19 +91,43 @@ DEGROOTE2016_TENDON_KT = np.log((1.0 + DEGROOTE2016_TENDON_C3) / DEGROOTE2016_TE
 def _gaussian_terms(x: FloatArray, derivative: bool = True) -> tuple[FloatArray, FloatArray | None]:
     """Sum of OpenSim's three Gaussian-like terms and (``derivative``) of their x-derivatives;
     without ``derivative`` the second is None and the sum the same bits (the calibration's rigid
-    force coefficients need only the value: ~1/4 of a degroote2016 calibration's CPU)."""
+    force coefficients need only the value: ~1/4 of a degroote2016 calibration's CPU).
+
+    One term at a time, in place on arrays of x's shape (no (..., 3) broadcast and its
+    temporaries: about half the time), with each term's operations in the order of the formula
+    and the sum as (g₀ + g₁) + g₂, which is what NumPy's sum over a last axis of three computes
+    (the same bits; tests/unit/test_curves.py compares with the broadcast form).
+    """
     b = DEGROOTE2016_FL_B
-    xe = x[..., None]
-    b1, b2, b3, b4 = b[:, 0], b[:, 1], b[:, 2], b[:, 3]
-    s = b3 + b4 * xe  # width; the 2nd term's width vanishes at x ≈ 0.149 (< OpenSim's 0.2)
+    xa = np.atleast_1d(np.asarray(x, dtype=float))
+    total = dtotal = None
     with np.errstate(divide="ignore", invalid="ignore"):
-        g = b1 * np.exp(-0.5 * (xe - b2) ** 2 / s**2)
-        dg = g * (b2 - xe) * (b3 + b2 * b4) / s**3 if derivative else None
-    g = np.where(s == 0.0, 0.0, g)
-    if dg is None:
-        return g.sum(axis=-1), None
-    dg = np.where(s == 0.0, 0.0, dg)
-    return g.sum(axis=-1), dg.sum(axis=-1)
+        for b1, b2, b3, b4 in b:
+            s = b4 * xa
+            s += b3  # width b3 + b4 x; the 2nd term's width vanishes at x ≈ 0.149 (< OpenSim's 0.2)
+            zero = s == 0.0
+            g = np.subtract(xa, b2)
+            np.square(g, out=g)
+            g *= -0.5
+            g /= np.square(s)
+            np.exp(g, out=g)
+            g *= b1
+            if derivative:
+                dg = g * (b2 - xa)
+                dg *= b3 + b2 * b4
+                dg /= s**3
+                np.copyto(dg, 0.0, where=zero)
+                if dtotal is None:
+                    dtotal = dg
+                else:
+                    dtotal += dg
+            np.copyto(g, 0.0, where=zero)
+            if total is None:
+                total = g
+            else:
+                total += g
+    shape = np.shape(x)
+    return total.reshape(shape), (None if dtotal is None else dtotal.reshape(shape))
 
 
 def degroote2016_active_force_length(normalized_fiber_length: Any) -> FloatArray:
