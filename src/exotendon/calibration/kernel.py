@@ -31,8 +31,9 @@ import numpy as np
 from .. import geometry as geometry_module
 from .._curve_blocks import curve_blocks
 from ..muscle import MIN_FIBER_PROJECTION
+from .objective import EmgReference
 
-__all__ = ["FixedInputs", "forward_fixed", "MuscleRows", "rigid_forces", "delayed_activation", "differential_evolution", "pattern_search", "PATTERN_SWEEPS", "PATTERN_STEP",
+__all__ = ["FixedInputs", "forward_fixed", "MuscleRows", "objective_constants", "rigid_forces", "delayed_activation", "differential_evolution", "pattern_search", "PATTERN_SWEEPS", "PATTERN_STEP",
            "PATTERN_MIN_STEP", "PATTERN_OFFSETS"]
 
 
@@ -226,6 +227,21 @@ class MuscleRows:
         activation = u["offset"][..., None] + (1.0 - u["offset"][..., None]) * u["gain"][..., None] * e
         return {**out, "activation": activation, "hip_arm": f.hip_arm, "knee_arm": f.knee_arm,
                 "mtu_length": f.mtu_length, "mtu_velocity": f.mtu_velocity}
+
+
+def objective_constants(problem: Any) -> dict[str, Any]:
+    """The unknown-independent arrays of the step-H objective (``Problem.constants``), each
+    computed as :func:`~exotendon.calibration.problem.optimal_scales` and ``extra_terms``
+    computed them per call: ``sides`` (2, M) the flexor / extensor rows, ``r`` (N,) the target
+    minus the passive moment [N·m/kg] and ``rr`` its squared norm, ``per_force`` (M, N) the hip
+    moment per unit force scale with the fixed inputs (else None), ``biarticular`` (M,) and
+    ``emg`` the :class:`~exotendon.calibration.objective.EmgReference` of the EMG term."""
+    r = problem.target - problem.passive / problem.settings.model_mass
+    per_force = (None if problem.fixed is None
+                 else problem.fixed.hip_arm / problem.base_scale[:, None] / problem.settings.model_mass)
+    return {"sides": np.stack([problem.flexor, ~problem.flexor]).astype(float), "r": r, "rr": float(r @ r),
+            "per_force": per_force, "biarticular": np.asarray(problem.biarticular, dtype=bool),
+            "emg": None if problem.emg_weight is None else EmgReference.of(problem.emg_reference, problem.emg_weight)}
 
 
 def rigid_forces(problem: Any, mtu_length: np.ndarray, mtu_velocity: np.ndarray, arrays: Any,

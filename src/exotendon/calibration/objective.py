@@ -34,9 +34,12 @@ Examples
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-__all__ = ["W_KNEE", "W_EMG", "W_REG", "W_EFFORT", "knee_share_error", "emg_disagreement", "regularization"]
+__all__ = ["W_KNEE", "W_EMG", "W_REG", "W_EFFORT", "knee_share_error", "emg_disagreement", "EmgReference",
+           "regularization"]
 
 #: Weight of the knee-share term (N·m/kg per N·m/kg: the same units as the hip RMSE). Our choice,
 #: not a literature value: at 1 the hamstrings' early-stance co-contraction (against the
@@ -99,18 +102,50 @@ def emg_disagreement(activation: np.ndarray, reference: np.ndarray, weights: np.
     >>> float(emg_disagreement(0.2 + 0.3 * ref[None], ref, np.ones(1))[0])   # affine: r² = 1
     0.0
     """
-    w = np.asarray(weights, dtype=float)
-    if not w.sum() > 0:
-        return np.zeros(np.shape(activation)[0])
-    a = np.asarray(activation, dtype=float)
-    a = a - a.mean(axis=-1, keepdims=True)
-    r = np.asarray(reference, dtype=float)
-    r = r - r.mean(axis=-1, keepdims=True)
-    num = (a * r).sum(axis=-1)
-    den = np.sqrt((a * a).sum(axis=-1) * (r * r).sum(axis=-1))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r2 = np.where(den > 0, (num / np.where(den > 0, den, 1.0)) ** 2, 0.0)
-    return ((1.0 - r2) * w).sum(axis=-1) / w.sum()
+    return EmgReference.of(reference, weights).disagreement(activation)
+
+
+@dataclass(frozen=True)
+class EmgReference:
+    """The activation-independent half of :func:`emg_disagreement`, computed once per problem:
+    the centered reference (M, N), its sum of squares (M,), the weights (M,) and their sum.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ref = np.array([[0.0, 1.0, 0.0, 0.5]])
+    >>> float(EmgReference.of(ref, np.ones(1)).disagreement(0.2 + 0.3 * ref[None])[0])
+    0.0
+    """
+
+    centered: np.ndarray | None
+    power: np.ndarray | None
+    weights: np.ndarray
+    total: float
+
+    @classmethod
+    def of(cls, reference: np.ndarray, weights: np.ndarray) -> "EmgReference":
+        """From the processed EMG envelopes ``reference`` (M, N) and the ``weights`` (M,)."""
+        w = np.asarray(weights, dtype=float)
+        if not w.sum() > 0:  # the term is 0: the reference is not read
+            return cls(centered=None, power=None, weights=w, total=w.sum())
+        r = np.asarray(reference, dtype=float)
+        r = r - r.mean(axis=-1, keepdims=True)
+        return cls(centered=r, power=(r * r).sum(axis=-1), weights=w, total=w.sum())
+
+    def disagreement(self, activation: np.ndarray) -> np.ndarray:
+        """:func:`emg_disagreement` of ``activation`` (P, M, N), (P,): the same operations in
+        the same order, the reference's computed once."""
+        w = self.weights
+        if not self.total > 0:
+            return np.zeros(np.shape(activation)[0])
+        a = np.asarray(activation, dtype=float)
+        a = a - a.mean(axis=-1, keepdims=True)
+        num = (a * self.centered).sum(axis=-1)
+        den = np.sqrt((a * a).sum(axis=-1) * self.power)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r2 = np.where(den > 0, (num / np.where(den > 0, den, 1.0)) ** 2, 0.0)
+        return ((1.0 - r2) * w).sum(axis=-1) / self.total
 
 
 def regularization(*factors: np.ndarray) -> np.ndarray:

@@ -17,6 +17,7 @@ Examples
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -36,9 +37,9 @@ from ..errors import ExotendonError, ParameterError
 from ..anatomical_model import anatomical_model
 from ..geometry import HipGeometry, PathGeometry
 from .kernel import (FixedInputs, MuscleRows, delayed_activation, differential_evolution, forward_fixed,
-                     pattern_search, rigid_forces)
+                     objective_constants, pattern_search, rigid_forces)
 from .no_emg import has_emg, hybrid_test_activations, so_test_activations
-from .objective import W_EFFORT, W_EMG, W_KNEE, W_REG, emg_disagreement, knee_share_error, regularization
+from .objective import W_EFFORT, W_EMG, W_KNEE, W_REG, knee_share_error, regularization
 from .settings import (
     CALIBRATION_STAGES,
     DE_MUTATION,
@@ -211,6 +212,11 @@ class Problem:
         base = self.n_beta + 2 + (self.n_delays + 2 * self.flexor.size + self.n_shape
                                   if self.settings.variant == "improved" else 0)
         return int(self.bounds.shape[0] - base)
+
+    @functools.cached_property
+    def constants(self) -> dict[str, Any]:
+        """The unknown-independent arrays of the step-H objective, computed once (kernel.py)."""
+        return objective_constants(self)
 
     @property
     def scale_rows(self) -> tuple[int, int]:
@@ -473,15 +479,16 @@ def optimal_scales(problem: Problem, z: np.ndarray, rows: MuscleRows | None = No
     # the forward model at m = base scale of the first flexor, n = of the first extensor; then
     # divide every muscle's moment by its own base scale to get unit-scale moments
     fwd = step_h_forces(problem, unit_scales(problem, z), rows)
-    flex = problem.flexor
+    flex, c = problem.flexor, problem.constants
     # hip moment per unit force scale [N·m/kg per N]: (M, N) with the precomputed inputs
-    per_force = fwd["hip_arm"] / problem.base_scale[:, None] / problem.settings.model_mass
+    per_force = (c["per_force"] if problem.fixed is not None and fwd["hip_arm"] is problem.fixed.hip_arm
+                 else fwd["hip_arm"] / problem.base_scale[:, None] / problem.settings.model_mass)
     # flexor and extensor moments at unit scales, u and w (P, N): one (2, M) @ (M, N) per member
-    both = np.matmul(np.stack([flex, ~flex]).astype(float), fwd["force"] * per_force)
+    both = np.matmul(c["sides"], fwd["force"] * per_force)
     u, w = both[:, 0], both[:, 1]
-    r = problem.target - problem.passive / problem.settings.model_mass  # (N,)
+    r, rr = c["r"], c["rr"]  # (N,), target minus the passive moment
     uu, ww, uw = np.einsum("pn,pn->p", u, u), np.einsum("pn,pn->p", w, w), np.einsum("pn,pn->p", u, w)
-    ur, wr, rr = u @ r, w @ r, float(r @ r)
+    ur, wr = u @ r, w @ r
     lo, hi = FORCE_SCALE_BOUNDS
     tiny = 1e-300
     det = uu * ww - uw * uw
@@ -525,14 +532,14 @@ def extra_terms(problem: Problem, fwd: dict, m: np.ndarray, n: np.ndarray) -> di
     p = m.size
     out = {"knee": np.zeros(p), "emg": np.zeros(p), "regularization": np.zeros(p), "effort": np.zeros(p)}
     sel = np.where(problem.flexor[None, :], m[:, None], n[:, None]) / problem.base_scale  # (P, M)
-    bi = np.asarray(problem.biarticular, dtype=bool)
+    bi = problem.constants["biarticular"]
     if problem.knee_target is not None and np.any(bi):
         knee = (fwd["knee_moment"][:, bi] if "knee_moment" in fwd  # step_h_forward's, else the forces'
                 else fwd["force"][:, bi] * fwd["knee_arm"][..., bi, :])
         knee = (knee * sel[:, bi, None]).sum(axis=1)
         out["knee"] = knee_share_error(knee / problem.settings.model_mass, problem.knee_target)
     a = fwd["activation"]
-    out["emg"] = emg_disagreement(a, problem.emg_reference, problem.emg_weight)
+    out["emg"] = problem.constants["emg"].disagreement(a)  # objective.emg_disagreement
     if problem.n_subject_factors:
         out["regularization"] = regularization(u["strength"], u["l0_factor"], u["slack_factor"])
     # effort: F_max and the EMG gain trade off (force ∝ scale · g), a valley the hip moment
