@@ -2,7 +2,8 @@
 
 Target: <= 1.5 s for the default (improved) calibration on 2 cores (issue 13 item 3).
 
-``calibrate(load_gait(), variant=V, seed=0)`` for the improved (default) and the paper variant,
+``calibrate(load_gait(), variant=V, seed=0)`` for the improved (default) and the paper variant
+(and the degroote2016 rigid-tendon calibration of :data:`MODELS`),
 timed in worker processes on this checkout and on the PREVIOUS implementation (``--previous
 REV``, default main before the DE / pattern-search / forward-model change of
 calibration/kernel.py, extracted with ``git archive``; ``--previous ''`` leaves it out), the
@@ -20,6 +21,7 @@ differential evolution, pattern search, step I, results); the current calibratio
 (joint R², RMSE, energy at J = 0, step-H objective).
 
 Run: /work/venv/bin/python benchmarks/bench_calibrate.py [--repeats 3] [--previous REV] [--variant paper]
+[--variant degroote2016_rigid]
 """
 
 from __future__ import annotations
@@ -38,11 +40,14 @@ from _interleave import load_line, run, serve, stats  # noqa: E402
 #: L-BFGS-B, 200 coordinate pattern-search sweeps).
 PREVIOUS = "96bb41d"
 VARIANTS = ("improved", "paper")
+#: Further cases, the default (improved) variant with these ``ModelSettings`` (the degroote2016
+#: rigid-tendon calibration of tests/validation/test_opensim_static_optimization.py).
+MODELS = {"degroote2016_rigid": {"curves": "degroote2016", "tendon": "rigid"}}
 
 
 def cases() -> dict:
     """name → callable: one seeded calibration per variant (warmed up once here)."""
-    from exotendon.calibration import calibrate
+    from exotendon.calibration import ModelSettings, calibrate
     from exotendon.gait import load_gait
 
     gait = load_gait()
@@ -50,6 +55,10 @@ def cases() -> dict:
     for variant in VARIANTS:
         calibrate(gait, variant=variant, seed=0)  # warm-up: imports, the subject's model, caches
         out[variant] = (lambda v=variant: calibrate(gait, variant=v, seed=0))
+    for name, options in MODELS.items():
+        model = ModelSettings(**options)
+        calibrate(gait, model=model, seed=0)
+        out[name] = (lambda m=model: calibrate(gait, model=m, seed=0))
     return out
 
 
@@ -125,7 +134,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--previous", default=PREVIOUS, help="git revision to compare with ('' = none)")
-    parser.add_argument("--variant", choices=VARIANTS, action="append", help="time only these variants")
+    parser.add_argument("--variant", choices=VARIANTS + tuple(MODELS), action="append",
+                        help="time only these variants (or MODELS cases)")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
@@ -136,7 +146,7 @@ def main() -> None:
     from exotendon.calibration.results import x_of
     from exotendon.gait import load_gait
 
-    names = list(args.variant or VARIANTS)
+    names = list(args.variant or VARIANTS + tuple(MODELS))
     print(f"DE popsize={C.DE_POPSIZE} (× unknowns), maxiter={C.DE_MAXITER}, tol={C.DE_TOL}; step I grid "
           f"{C.STEP_I_GRID} × {C.STEP_I_ZOOMS + 1} passes")
     print(load_line(), "(before)")
@@ -146,7 +156,8 @@ def main() -> None:
     for variant in names:
         cur = result[variant]["current"]
         (c_min, c_med), (w_min, w_med) = stats(cur), stats(cur, "wall")
-        line = (f"calibrate(load_gait(), variant={variant!r}, seed=0), {args.repeats} interleaved repeats: "
+        call = f"model=ModelSettings(**{MODELS[variant]})" if variant in MODELS else f"variant={variant!r}"
+        line = (f"calibrate(load_gait(), {call}, seed=0), {args.repeats} interleaved repeats: "
                 f"CPU min {c_min:.2f} s, median {c_med:.2f} s (wall min {w_min:.2f} s, median {w_med:.2f} s)")
         prev = result[variant].get("previous")
         if prev:
@@ -155,6 +166,8 @@ def main() -> None:
                      f"{pw_min:.2f} s); ratio previous/current CPU {p_min / c_min:.2f}x (min), "
                      f"{p_med / c_med:.2f}x (median)")
         print(line)
+        if variant in MODELS:  # the timing only
+            continue
         cal = C.calibrate(gait, variant=variant, seed=0)
         m = cal.metrics
         problem = CP.Problem.build(gait, cal.settings)
