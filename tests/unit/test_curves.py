@@ -195,6 +195,31 @@ def test_degroote2016_active_force_length_same_bits_as_broadcast(shape):
         assert np.array_equal(np.signbit(cv.degroote2016_active_force_length(x)), np.signbit(fl))
 
 
+@pytest.mark.parametrize("shape", [(), (1,), (7,), (3, 5), (2, 4, 101)])
+def test_degroote2016_force_velocity_and_passive_same_bits_as_formula(shape):
+    """The in-place f_V and f_PE equal their formulas written as expressions, bit for bit."""
+    d = degroote2016
+    offset = np.exp(d.DEGROOTE2016_PE_KPE * (d.DEGROOTE2016_MIN_NORM_FIBER_LENGTH - 1.0) / d.DEGROOTE2016_PE_E0)
+    denom = np.exp(d.DEGROOTE2016_PE_KPE) - offset  # f_PE(0.2) = 0, f_PE(1 + e0) = 1
+    grid = np.concatenate([[0.0, -0.0, np.nan, np.inf, -np.inf, 1e300, -1e300, 5e-324],
+                           np.linspace(-3.0, 3.0, 60001), np.random.default_rng(2).uniform(-1, 2, 20000)])
+    n = int(np.prod(shape))
+    with np.errstate(over="ignore", invalid="ignore"):
+        for start in range(0, grid.size - n, max(n, 1) * 89 + 1):
+            x = grid[start:start + n].reshape(shape)
+            fv = d.DEGROOTE2016_FV_D1 * np.arcsinh(d.DEGROOTE2016_FV_D2 * (-x) + d.DEGROOTE2016_FV_D3) + d.DEGROOTE2016_FV_D4
+            e = np.exp(d.DEGROOTE2016_PE_KPE * (x - 1.0) / d.DEGROOTE2016_PE_E0)
+            fpe = (e - offset) / denom
+            got_v, got_p = cv.degroote2016_force_velocity(x), cv.degroote2016_passive_force_length(x)
+            assert np.shape(got_v) == np.shape(fv) and np.shape(got_p) == np.shape(fpe)
+            assert np.array_equal(got_v, fv, equal_nan=True) and np.array_equal(got_p, fpe, equal_nan=True)
+        for x in (grid, grid[:grid.size // 7 * 7].reshape(-1, 7)):
+            fv = d.DEGROOTE2016_FV_D1 * np.arcsinh(d.DEGROOTE2016_FV_D2 * (-x) + d.DEGROOTE2016_FV_D3) + d.DEGROOTE2016_FV_D4
+            fpe = (np.exp(d.DEGROOTE2016_PE_KPE * (x - 1.0) / d.DEGROOTE2016_PE_E0) - offset) / denom
+            assert np.array_equal(cv.degroote2016_force_velocity(x), fv, equal_nan=True)
+            assert np.array_equal(cv.degroote2016_passive_force_length(x), fpe, equal_nan=True)
+
+
 def test_tendon_strain_at_one_norm_force_both_sets():
     for curves in SETS:
         assert curves.tendon_force_length(0.049) == pytest.approx(1.0, abs=KEY_TOL)

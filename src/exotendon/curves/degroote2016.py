@@ -207,11 +207,14 @@ def degroote2016_force_velocity(normalized_fiber_velocity: Any) -> FloatArray:
     1.7943
     """
     v = as_float(normalized_fiber_velocity, "normalized_fiber_velocity")
-    v_opensim = -v  # OpenSim: lengthening-positive
-    return out(
-        DEGROOTE2016_FV_D1 * np.arcsinh(DEGROOTE2016_FV_D2 * v_opensim + DEGROOTE2016_FV_D3)
-        + DEGROOTE2016_FV_D4
-    )
+    # d1 asinh(d2 v_OS + d3) + d4 in place on one buffer (the formula's operations in its order)
+    f = np.negative(np.atleast_1d(v))  # v_OS = -ṽ, OpenSim: lengthening-positive
+    f *= DEGROOTE2016_FV_D2
+    f += DEGROOTE2016_FV_D3
+    np.arcsinh(f, out=f)
+    f *= DEGROOTE2016_FV_D1
+    f += DEGROOTE2016_FV_D4
+    return f.reshape(v.shape)
 
 
 def degroote2016_force_velocity_derivative(normalized_fiber_velocity: Any) -> FloatArray:
@@ -298,8 +301,14 @@ def degroote2016_passive_force_length(normalized_fiber_length: Any) -> FloatArra
     1.0
     """
     lt = as_float(normalized_fiber_length, "normalized_fiber_length")
-    e = np.exp(DEGROOTE2016_PE_KPE * (lt - 1.0) / DEGROOTE2016_PE_E0)
-    return out((e - _PE_OFFSET) / _PE_DENOM)
+    # (exp(kPE (l̃ - 1)/e0) - o) / (exp(kPE) - o) in place on one buffer (the same operations)
+    f = np.subtract(np.atleast_1d(lt), 1.0)
+    f *= DEGROOTE2016_PE_KPE
+    f /= DEGROOTE2016_PE_E0
+    np.exp(f, out=f)
+    f -= _PE_OFFSET
+    f /= _PE_DENOM
+    return f.reshape(lt.shape)
 
 
 def degroote2016_passive_force_length_derivative(normalized_fiber_length: Any) -> FloatArray:
