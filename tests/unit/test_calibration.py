@@ -659,3 +659,21 @@ def test_differential_evolution_finds_a_minimum_on_the_bound_and_is_seeded():
     # a budget-limited run stops at maxiter, inside the box
     short = differential_evolution(f, box, seed=5, **{**options, "maxiter": 3})
     assert short[2] == 3 and np.all(np.abs(short[0]) <= 1.0)
+
+
+@pytest.mark.parametrize("delay_shape", [(), (3,), (5, 3), (2, 4, 3)])
+def test_spectral_delay_same_bits_as_the_expression(delay_shape):
+    """exotendon.emg.spectral_delay (the step-H delay of the lever-arm calibrations) computes its
+    phase product and clip in place: the same bits as the expression it replaced."""
+    from exotendon.emg import spectral_delay
+
+    rng = np.random.default_rng(3)
+    for n in (100, 101, 8):
+        e = rng.random((3, n))
+        d = rng.uniform(-0.2, 0.2, delay_shape)
+        k = np.arange(n // 2 + 1)
+        dd = np.broadcast_to(d, d.shape[:-1] + (3,)) if d.ndim else np.full(3, float(d))
+        phase = np.exp(-2j * np.pi * k * (dd / 1.1)[..., None])
+        want = np.clip(np.fft.irfft(np.fft.rfft(e, axis=-1) * phase, n=n, axis=-1), 0.0, 1.0)
+        got = spectral_delay(e, d, 1.1)
+        assert got.shape == want.shape and np.array_equal(got, want)

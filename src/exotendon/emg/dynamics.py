@@ -179,9 +179,13 @@ def spectral_delay(envelopes: Any, delay: Any, cycle_time_s: float) -> np.ndarra
         raise ParameterError(f"delay = {d.tolist()} s; expected finite delays")
     d = np.broadcast_to(d, d.shape[:-1] + (m,)) if d.ndim else np.full(m, float(d))
     k = np.arange(n // 2 + 1)
-    phase = np.exp(-2j * np.pi * k * (d / cycle_time_s)[..., None])  # (..., M, K)
-    out = np.fft.irfft(np.fft.rfft(e, axis=-1) * phase, n=n, axis=-1)
-    return np.clip(out, 0.0, 1.0)
+    # the phase factors, their product with the spectrum and the clip in place (the operations
+    # and operand order of the expressions: the same bits without two (..., M, K) temporaries)
+    phase = -2j * np.pi * k * (d / cycle_time_s)[..., None]  # (..., M, K)
+    np.exp(phase, out=phase)
+    np.multiply(np.fft.rfft(e, axis=-1), phase, out=phase)
+    out = np.fft.irfft(phase, n=n, axis=-1)
+    return np.clip(out, 0.0, 1.0, out=out)
 
 
 # --------------------------------------------------------------------------- 4 dynamics
