@@ -677,3 +677,22 @@ def test_spectral_delay_same_bits_as_the_expression(delay_shape):
         want = np.clip(np.fft.irfft(np.fft.rfft(e, axis=-1) * phase, n=n, axis=-1), 0.0, 1.0)
         got = spectral_delay(e, d, 1.1)
         assert got.shape == want.shape and np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("shapes", [((), ()), ((7,), ()), ((4, 1), (4, 100)), ((2, 4, 1), (2, 4, 100)), ((3,), (5, 3))])
+def test_shape_factor_map_same_bits_as_the_expression(shapes):
+    """exotendon.emg.shape_factor_map (the step-H activation of the lever-arm calibrations) works
+    in place: the same bits as the expression it replaced, the A = 0 identity included."""
+    from exotendon.emg import shape_factor_map
+
+    rng = np.random.default_rng(4)
+    a_shape, u_shape = shapes
+    for _ in range(5):
+        a_ = rng.uniform(-3.0, 0.0, a_shape)
+        a_ = np.where(rng.random(a_shape) < 0.3, 0.0, a_)  # some linear muscles
+        u = rng.random(u_shape)
+        small = np.abs(a_) < 1e-8
+        safe = np.where(small, -1.0, a_)
+        want = np.where(small, u, np.expm1(safe * u) / np.expm1(safe))
+        got = shape_factor_map(u, a_)
+        assert np.shape(got) == np.shape(want) and np.array_equal(got, want)

@@ -333,8 +333,11 @@ def shape_factor_map(u: Any, shape_factor: Any) -> np.ndarray:
         )
     small = np.abs(a_) < 1e-8
     safe = np.where(small, -1.0, a_)
-    out = np.expm1(safe * u) / np.expm1(safe)
-    return np.where(small, u, out)
+    out = np.asarray(safe * u)  # then in place: the expression's operations, no temporaries
+    np.expm1(out, out=out)
+    out /= np.expm1(safe)
+    np.copyto(out, np.broadcast_to(u, out.shape), where=small)  # A = 0: the identity map
+    return out
 
 
 def shape_factor_derivative(u: Any, shape_factor: Any) -> np.ndarray:
