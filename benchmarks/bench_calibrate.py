@@ -21,7 +21,7 @@ differential evolution, pattern search, step I, results); the current calibratio
 (joint R², RMSE, energy at J = 0, step-H objective).
 
 Run: /work/venv/bin/python benchmarks/bench_calibrate.py [--repeats 3] [--previous REV] [--variant paper]
-[--variant degroote2016_rigid]
+[--variant degroote2016_rigid] [--variant paper_anatomy]
 """
 
 from __future__ import annotations
@@ -40,9 +40,10 @@ from _interleave import load_line, run, serve, stats  # noqa: E402
 #: L-BFGS-B, 200 coordinate pattern-search sweeps).
 PREVIOUS = "96bb41d"
 VARIANTS = ("improved", "paper")
-#: Further cases, the default (improved) variant with these ``ModelSettings`` (the degroote2016
-#: rigid-tendon calibration of tests/validation/test_opensim_static_optimization.py).
-MODELS = {"degroote2016_rigid": {"curves": "degroote2016", "tendon": "rigid"}}
+#: Further cases, the default (improved) variant with these ``ModelSettings``: the degroote2016
+#: rigid-tendon calibration of tests/validation/test_opensim_static_optimization.py and the paper's
+#: lever-arm anatomy (β fitted: the geometry and the EMG delay per candidate).
+MODELS = {"degroote2016_rigid": {"curves": "degroote2016", "tendon": "rigid"}, "paper_anatomy": {"anatomy": "paper"}}
 
 
 def cases() -> dict:
