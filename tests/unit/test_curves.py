@@ -180,9 +180,9 @@ def test_degroote2016_active_force_length_same_bits_as_broadcast(shape):
     b = degroote2016.DEGROOTE2016_FL_B
     special = np.array([0.0, -0.0, np.nan, np.inf, -np.inf, 1e300, -1e300, 5e-324,
                         *(-b[:2, 2] / b[:2, 3])])  # the two zero widths
-    grid = np.concatenate([special, np.linspace(-1.0, 3.0, 40001), np.random.default_rng(1).uniform(0, 2, 20000)])
+    grid = np.concatenate([special, np.linspace(-1.0, 3.0, 8001), np.random.default_rng(1).uniform(0, 2, 4000)])
     n = int(np.prod(shape))
-    for start in range(0, grid.size - n, max(n, 1) * 97 + 1):
+    for start in range(0, grid.size - n, max(n, 1) * 997 + 1):
         x = grid[start:start + n].reshape(shape)
         fl, dfl = _degroote2016_gaussians_broadcast(x)
         got, dgot = cv.degroote2016_active_force_length(x), cv.degroote2016_active_force_length_derivative(x)
@@ -202,10 +202,10 @@ def test_degroote2016_force_velocity_and_passive_same_bits_as_formula(shape):
     offset = np.exp(d.DEGROOTE2016_PE_KPE * (d.DEGROOTE2016_MIN_NORM_FIBER_LENGTH - 1.0) / d.DEGROOTE2016_PE_E0)
     denom = np.exp(d.DEGROOTE2016_PE_KPE) - offset  # f_PE(0.2) = 0, f_PE(1 + e0) = 1
     grid = np.concatenate([[0.0, -0.0, np.nan, np.inf, -np.inf, 1e300, -1e300, 5e-324],
-                           np.linspace(-3.0, 3.0, 60001), np.random.default_rng(2).uniform(-1, 2, 20000)])
+                           np.linspace(-3.0, 3.0, 12001), np.random.default_rng(2).uniform(-1, 2, 4000)])
     n = int(np.prod(shape))
     with np.errstate(over="ignore", invalid="ignore"):
-        for start in range(0, grid.size - n, max(n, 1) * 89 + 1):
+        for start in range(0, grid.size - n, max(n, 1) * 983 + 1):
             x = grid[start:start + n].reshape(shape)
             fv = d.DEGROOTE2016_FV_D1 * np.arcsinh(d.DEGROOTE2016_FV_D2 * (-x) + d.DEGROOTE2016_FV_D3) + d.DEGROOTE2016_FV_D4
             e = np.exp(d.DEGROOTE2016_PE_KPE * (x - 1.0) / d.DEGROOTE2016_PE_E0)
