@@ -20,6 +20,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from exotendon import curves as cv
+from exotendon.curves import degroote2016
 from exotendon.errors import ParameterError
 
 KEY_TOL = 1e-12
@@ -157,6 +158,66 @@ def test_degroote2016_active_force_length_peak():
     i = int(np.argmax(f))
     assert lt[i] == pytest.approx(1.01329, abs=1e-4)
     assert f[i] == pytest.approx(1.0010734, abs=1e-6)
+
+
+def _degroote2016_gaussians_broadcast(x):
+    """OpenSim's three f_L terms and their derivatives as one (..., 3) broadcast (the form
+    degroote2016.py had before it evaluated them term by term in place)."""
+    b = degroote2016.DEGROOTE2016_FL_B
+    xe = np.asarray(x, dtype=float)[..., None]
+    b1, b2, b3, b4 = b[:, 0], b[:, 1], b[:, 2], b[:, 3]
+    s = b3 + b4 * xe
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = b1 * np.exp(-0.5 * (xe - b2) ** 2 / s**2)
+        dg = g * (b2 - xe) * (b3 + b2 * b4) / s**3
+    return np.where(s == 0.0, 0.0, g).sum(axis=-1), np.where(s == 0.0, 0.0, dg).sum(axis=-1)
+
+
+@pytest.mark.parametrize("shape", [(), (1,), (7,), (3, 5), (2, 4, 101)])
+def test_degroote2016_active_force_length_same_bits_as_broadcast(shape):
+    """The term-by-term in-place f_L and df_L/dl̃ equal the broadcast formula bit for bit (every
+    shape, a dense grid with the zero widths, 0, NaN and ±inf): the calibrations depend on it."""
+    b = degroote2016.DEGROOTE2016_FL_B
+    special = np.array([0.0, -0.0, np.nan, np.inf, -np.inf, 1e300, -1e300, 5e-324,
+                        *(-b[:2, 2] / b[:2, 3])])  # the two zero widths
+    grid = np.concatenate([special, np.linspace(-1.0, 3.0, 8001), np.random.default_rng(1).uniform(0, 2, 4000)])
+    n = int(np.prod(shape))
+    for start in range(0, grid.size - n, max(n, 1) * 997 + 1):
+        x = grid[start:start + n].reshape(shape)
+        fl, dfl = _degroote2016_gaussians_broadcast(x)
+        got, dgot = cv.degroote2016_active_force_length(x), cv.degroote2016_active_force_length_derivative(x)
+        assert np.shape(got) == np.shape(fl) and np.shape(dgot) == np.shape(dfl)
+        assert np.array_equal(got, fl, equal_nan=True) and np.array_equal(dgot, dfl, equal_nan=True)
+    for x in (grid, grid[:grid.size // 7 * 7].reshape(-1, 7)):
+        fl, dfl = _degroote2016_gaussians_broadcast(x)
+        assert np.array_equal(cv.degroote2016_active_force_length(x), fl, equal_nan=True)
+        assert np.array_equal(cv.degroote2016_active_force_length_derivative(x), dfl, equal_nan=True)
+        assert np.array_equal(np.signbit(cv.degroote2016_active_force_length(x)), np.signbit(fl))
+
+
+@pytest.mark.parametrize("shape", [(), (1,), (7,), (3, 5), (2, 4, 101)])
+def test_degroote2016_force_velocity_and_passive_same_bits_as_formula(shape):
+    """The in-place f_V and f_PE equal their formulas written as expressions, bit for bit."""
+    d = degroote2016
+    offset = np.exp(d.DEGROOTE2016_PE_KPE * (d.DEGROOTE2016_MIN_NORM_FIBER_LENGTH - 1.0) / d.DEGROOTE2016_PE_E0)
+    denom = np.exp(d.DEGROOTE2016_PE_KPE) - offset  # f_PE(0.2) = 0, f_PE(1 + e0) = 1
+    grid = np.concatenate([[0.0, -0.0, np.nan, np.inf, -np.inf, 1e300, -1e300, 5e-324],
+                           np.linspace(-3.0, 3.0, 12001), np.random.default_rng(2).uniform(-1, 2, 4000)])
+    n = int(np.prod(shape))
+    with np.errstate(over="ignore", invalid="ignore"):
+        for start in range(0, grid.size - n, max(n, 1) * 983 + 1):
+            x = grid[start:start + n].reshape(shape)
+            fv = d.DEGROOTE2016_FV_D1 * np.arcsinh(d.DEGROOTE2016_FV_D2 * (-x) + d.DEGROOTE2016_FV_D3) + d.DEGROOTE2016_FV_D4
+            e = np.exp(d.DEGROOTE2016_PE_KPE * (x - 1.0) / d.DEGROOTE2016_PE_E0)
+            fpe = (e - offset) / denom
+            got_v, got_p = cv.degroote2016_force_velocity(x), cv.degroote2016_passive_force_length(x)
+            assert np.shape(got_v) == np.shape(fv) and np.shape(got_p) == np.shape(fpe)
+            assert np.array_equal(got_v, fv, equal_nan=True) and np.array_equal(got_p, fpe, equal_nan=True)
+        for x in (grid, grid[:grid.size // 7 * 7].reshape(-1, 7)):
+            fv = d.DEGROOTE2016_FV_D1 * np.arcsinh(d.DEGROOTE2016_FV_D2 * (-x) + d.DEGROOTE2016_FV_D3) + d.DEGROOTE2016_FV_D4
+            fpe = (np.exp(d.DEGROOTE2016_PE_KPE * (x - 1.0) / d.DEGROOTE2016_PE_E0) - offset) / denom
+            assert np.array_equal(cv.degroote2016_force_velocity(x), fv, equal_nan=True)
+            assert np.array_equal(cv.degroote2016_passive_force_length(x), fpe, equal_nan=True)
 
 
 def test_tendon_strain_at_one_norm_force_both_sets():
