@@ -166,8 +166,8 @@ def _degroote2016_gaussians_broadcast(x):
     b = degroote2016.DEGROOTE2016_FL_B
     xe = np.asarray(x, dtype=float)[..., None]
     b1, b2, b3, b4 = b[:, 0], b[:, 1], b[:, 2], b[:, 3]
-    s = b3 + b4 * xe
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        s = b3 + b4 * xe  # b4 = 0 (3rd term) times ±inf: NaN, as in the in-place form
         g = b1 * np.exp(-0.5 * (xe - b2) ** 2 / s**2)
         dg = g * (b2 - xe) * (b3 + b2 * b4) / s**3
     return np.where(s == 0.0, 0.0, g).sum(axis=-1), np.where(s == 0.0, 0.0, dg).sum(axis=-1)
@@ -182,6 +182,11 @@ def test_degroote2016_active_force_length_same_bits_as_broadcast(shape):
                         *(-b[:2, 2] / b[:2, 3])])  # the two zero widths
     grid = np.concatenate([special, np.linspace(-1.0, 3.0, 8001), np.random.default_rng(1).uniform(0, 2, 4000)])
     n = int(np.prod(shape))
+    with np.errstate(over="ignore"):  # ±1e300 overflow (x - b2)², as they always did: not a finding here
+        _same_bits_as_broadcast(grid, shape, n)
+
+
+def _same_bits_as_broadcast(grid, shape, n):
     for start in range(0, grid.size - n, max(n, 1) * 997 + 1):
         x = grid[start:start + n].reshape(shape)
         fl, dfl = _degroote2016_gaussians_broadcast(x)
