@@ -77,6 +77,7 @@ Modules: :mod:`~exotendon.calibration.settings` (settings, constants, step-H par
 
 Examples
 --------
+>>> from exotendon.calibration import CalibrationSettings, calibrate
 >>> from exotendon.gait import load_gait
 >>> cal = calibrate(load_gait(), CalibrationSettings(variant="paper", maxiter=5))   # a short run
 >>> cal.metrics.n_unknowns_h
@@ -87,52 +88,30 @@ Examples
 
 from __future__ import annotations
 
-from .api import calibrate, calibrate_seeds, compare_variants
-from .problem import step_h_bounds
-from .results import (
-    Calibration,
-    CalibrationMetrics,
-    FitMetrics,
-    SeedSpread,
-    VariantComparison,
-    fit_metrics,
+import importlib
+from typing import Any
+
+# public name -> the module that defines it (relative to this package). The names are imported
+# on first use (PEP 562), so that ``from exotendon.calibration.settings import ...`` (the
+# settings of ``exotendon.config``, read by every CLI process) does not import the whole
+# calibration (geometry, the kernel, xarray, numba: about 0.6 CPU-s).
+_SETTINGS = (
+    "ACTIVATION_TOLERANCE", "BETA_MARGIN", "CALIBRATION_STAGES", "DE_MAXITER", "DE_MUTATION",
+    "DE_POPSIZE", "DE_RECOMBINATION", "DE_TOL", "DEFAULT_OBJECTIVE", "DELAY_BOUNDS",
+    "FORCE_SCALE_BOUNDS", "GAIN_BOUNDS", "L0_RELATIVE_RANGE", "ANATOMIES", "MAX_WALKING_FIBER_STRETCH",
+    "PAPER_MODEL_MASS", "STRENGTH_FACTOR_BOUNDS", "SUBJECT_L0_RELATIVE_RANGE", "MIN_TENDON_SLACK_LENGTH",
+    "MODEL_MASS_BOUNDS", "OBJECTIVES", "OFFSET_BOUNDS", "PAPER_BETA_BOUNDS_DEG", "PENNATION_MODELS",
+    "SEED_TIE_TOLERANCE", "STEP_I_GRID", "STEP_I_ZOOMS", "TENDON_MODELS", "VARIANTS",
+    "CalibrationSettings", "ModelSettings", "ProgressCallback", "StepHParameters",
 )
-from .settings import (
-    ACTIVATION_TOLERANCE,
-    BETA_MARGIN,
-    CALIBRATION_STAGES,
-    DE_MAXITER,
-    DE_MUTATION,
-    DE_POPSIZE,
-    DE_RECOMBINATION,
-    DE_TOL,
-    DEFAULT_OBJECTIVE,
-    DELAY_BOUNDS,
-    FORCE_SCALE_BOUNDS,
-    GAIN_BOUNDS,
-    L0_RELATIVE_RANGE,
-    ANATOMIES,
-    MAX_WALKING_FIBER_STRETCH,
-    PAPER_MODEL_MASS,
-    STRENGTH_FACTOR_BOUNDS,
-    SUBJECT_L0_RELATIVE_RANGE,
-    MIN_TENDON_SLACK_LENGTH,
-    MODEL_MASS_BOUNDS,
-    OBJECTIVES,
-    OFFSET_BOUNDS,
-    PAPER_BETA_BOUNDS_DEG,
-    PENNATION_MODELS,
-    SEED_TIE_TOLERANCE,
-    STEP_I_GRID,
-    STEP_I_ZOOMS,
-    TENDON_MODELS,
-    VARIANTS,
-    CalibrationSettings,
-    ModelSettings,
-    ProgressCallback,
-    StepHParameters,
-)
-from ..geometry import BETA_NAMES
+_API: dict[str, str] = {
+    **{name: ".settings" for name in _SETTINGS},
+    "calibrate": ".api", "calibrate_seeds": ".api", "compare_variants": ".api",
+    "step_h_bounds": ".problem",
+    **{name: ".results" for name in (
+        "Calibration", "CalibrationMetrics", "FitMetrics", "SeedSpread", "VariantComparison", "fit_metrics")},
+    "BETA_NAMES": "..geometry",
+}
 
 __all__ = [
     "VARIANTS",
@@ -160,3 +139,16 @@ __all__ = [
     "SUBJECT_L0_RELATIVE_RANGE",
     "MAX_WALKING_FIBER_STRETCH",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _API.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_API})
