@@ -45,13 +45,15 @@ import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 
 from ._fields import check_fields, custom, flag, integer
 from .errors import ExotendonError, ParameterError
+
+if TYPE_CHECKING:  # the annotations only
+    import xarray as xr
 
 __all__ = ["ClusterSettings", "StoreMismatchError", "open_client", "run_blocks", "read_store", "DONE",
            "FINGERPRINT_ATTR", "ERROR_WIDTH", "error_text"]
@@ -197,6 +199,8 @@ def _fingerprint_text(fingerprint: Any) -> str:
 
 
 def _create(path: Path, template: xr.Dataset, dim: str, block_size: int, fingerprint: str) -> None:
+    import xarray as xr  # here, not at import: config reads ClusterSettings in every CLI process
+
     ds = template.copy()
     ds[DONE] = xr.Variable((dim,), np.zeros(template.sizes[dim], dtype=bool),
                            {"long_name": "item finished (its result is written)", "units": "1"})
@@ -214,6 +218,8 @@ def _create(path: Path, template: xr.Dataset, dim: str, block_size: int, fingerp
 
 def read_store(path: str | Path) -> xr.Dataset:
     """The Dataset of a store, loaded into memory (the ``done`` flags included)."""
+    import xarray as xr
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ds = xr.open_zarr(Path(path), consolidated=False).load()
@@ -227,6 +233,8 @@ def _done(path: Path) -> np.ndarray:
 
 
 def _write(path: Path, block: xr.Dataset, dim: str, region: slice) -> None:
+    import xarray as xr
+
     block = block.drop_vars(list(block.coords))  # the store has them
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -54,13 +54,13 @@ from ._files import refuse_special_file
 from ._fields import check_fields, flag, from_table, optional_path, replace_from_table, table_keys, to_table
 from .calibration import CalibrationSettings, ModelSettings
 from .cluster import ClusterSettings
-from .global_sensitivity import SensitivitySettings
+from .global_sensitivity.settings import SensitivitySettings
 from .population.settings import PopulationSettings
 from .errors import ConfigError, ExotendonError, ParameterError
 from .readers import DataSettings
 from .readers.settings import check_data_sources
 from .spring import SPRINGS, LinearTorsionalSpring
-from .stiffness_sweep import MAX_STIFFNESS_VALUES, SweepSettings
+from .sweep_settings import MAX_STIFFNESS_VALUES, SweepSettings
 
 __all__ = [
     "StudySettings",

@@ -48,6 +48,7 @@ LAYERS: dict[str, int] = {
     # 3 studies: calibration, redistribution (and its QP), the sweep (kernel, Dataset), design (grid)
     "calibration": 3, "redistribution": 3, "_qp": 3, "_qp_jit": 3, "_sweep_jit": 3, "stiffness_sweep": 3, "_sweep_kernel": 3,
     "_sweep_dataset": 3, "design": 3, "_design_grid": 3,
+    "sweep_settings": 3,  # the [sweep] settings, read by config without the sweep kernels
     "_fiber_jit": 3, "_curve_blocks": 3, "_jit_scalars": 3,  # issue 13: the compiled fiber-state passes of the sweep
     "_so_jit": 3, "_so_linear": 3,  # issue 13: the static optimization's fused fixed-point step
     "_seed_jit": 3, "_seed_iteration": 3,  # issue 13: the seed iteration, evaluated only where it moved
