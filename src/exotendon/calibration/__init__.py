@@ -88,8 +88,7 @@ Examples
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from .._lazy import LazyNames
 
 # public name -> the module that defines it (relative to this package). The names are imported
 # on first use (PEP 562), so that ``from exotendon.calibration.settings import ...`` (the
@@ -141,14 +140,6 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    module = _API.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(module, __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_API})
+_LAZY = LazyNames(__name__, _API)
+__getattr__ = _LAZY.getattr
+__dir__ = _LAZY.dir

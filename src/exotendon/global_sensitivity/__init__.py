@@ -23,8 +23,7 @@ Examples
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from .._lazy import LazyNames
 
 # public name -> the module that defines it. Imported on first use (PEP 562): ``exotendon.config``
 # reads ``SensitivitySettings`` in every CLI process; the analysis imports xarray, the
@@ -39,14 +38,6 @@ __all__ = ["SensitivitySettings", "sample_inputs", "sobol_indices", "run_sensiti
            "SensitivityInput", "default_inputs"]
 
 
-def __getattr__(name: str) -> Any:
-    module = _API.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(module, __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_API})
+_LAZY = LazyNames(__name__, _API)
+__getattr__ = _LAZY.getattr
+__dir__ = _LAZY.dir

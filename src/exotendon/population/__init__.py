@@ -24,8 +24,7 @@ Examples
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from .._lazy import LazyNames
 
 # public name -> the module that defines it. Imported on first use (PEP 562): ``exotendon.config``
 # reads ``population.settings`` in every CLI process, and this package's runs import the
@@ -41,14 +40,6 @@ __all__ = ["PopulationSettings", "run_population", "population_template", "Robus
            "saving_probability", "savings", "summarize", "expected_saving_optimum"]
 
 
-def __getattr__(name: str) -> Any:
-    module = _API.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(module, __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_API})
+_LAZY = LazyNames(__name__, _API)
+__getattr__ = _LAZY.getattr
+__dir__ = _LAZY.dir
