@@ -106,7 +106,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import replace
 from typing import Any
 
@@ -114,6 +114,7 @@ import numpy as np
 import xarray as xr
 
 from ._json import to_jsonable
+from ._progress import ProgressReporter
 from ._sweep_dataset import assemble_dataset, optimum_variables
 from ._sweep_kernel import (
     ACTIVATION_TOLERANCE,
@@ -184,36 +185,6 @@ SWEEP_STAGES: Mapping[str, tuple[tuple[str, float], ...]] = {
     "static_optimization": (("setup", 0.02), ("redistribution", 0.18), ("fiber state", 0.65),
                             ("work and metabolic assembly", 0.15)),
 }
-
-
-
-
-class Reporter:
-    """Turn (stage, fraction within the stage) into monotone ``progress(stage, overall)`` calls
-    (weights normalized to sum 1; completing the last stage reports exactly 1.0; a no-op
-    without a callback)."""
-
-    def __init__(self, progress: Callable[[str, float], None] | None, stages: Sequence[tuple[str, float]]) -> None:
-        if progress is not None and not callable(progress):
-            raise ParameterError(f"progress = {progress!r}; expected a callable progress(stage, fraction) or None")
-        self._progress = progress
-        total = float(sum(w for _, w in stages))
-        self._span: dict[str, tuple[float, float]] = {}
-        acc = 0.0
-        for name, weight in stages:
-            self._span[name] = (acc / total, weight / total)
-            acc += weight
-        self._final = stages[-1][0]
-        self._last = 0.0
-
-    def __call__(self, stage: str, within: float) -> None:
-        if self._progress is None:
-            return
-        within = min(max(float(within), 0.0), 1.0)
-        start, weight = self._span[stage]
-        fraction = 1.0 if (stage == self._final and within >= 1.0) else min(start + weight * within, 1.0)
-        self._last = max(self._last, fraction)
-        self._progress(stage, self._last)
 
 
 def _version() -> str:
@@ -366,7 +337,7 @@ class SweepChunks:
         base, grid = _resolve(settings, stiffness, {"redistribution": redistribution, "knee_balance": knee_balance})
         self.settings, self.grid = base, grid
         self.family = _spring(spring, engagement_angle)
-        self.report = Reporter(progress, SWEEP_STAGES[base.redistribution])
+        self.report = ProgressReporter(progress, SWEEP_STAGES[base.redistribution])
         self.calibration = calibration
         self.model = sweep_model(calibration)
         rows = max(1, int(max_cells) // (self.model.lmt.size))

@@ -36,6 +36,7 @@ LAYERS: dict[str, int] = {
     # 0 foundation
     "exotendon": 0,  # the package root: __version__ and the lazy API table only
     "errors": 0, "names": 0, "_fields": 0, "_json": 0, "_files": 0, "schemas": 0, "resources": 0, "numerics": 0,
+    "_progress": 0,  # ProgressReporter: the calibration's and the sweep's staged progress
     "_lazy": 0,  # PEP 562 lazy public names of the calibration, population and sensitivity packages
     # 1 data and curves
     "curves": 1, "readers": 1, "gait": 1,
