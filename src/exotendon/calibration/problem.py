@@ -561,8 +561,8 @@ def solve_step_h(problem: Problem, report: ProgressReporter | None = None) -> np
     keep = [i for i in range(problem.bounds.shape[0]) if i not in problem.scale_rows]
     bounds = problem.bounds[keep]
 
-    def objective(z: np.ndarray) -> np.ndarray:  # DE passes (S − 2, P)
-        best = optimal_scales(problem, z)
+    def objective(z: np.ndarray, rows: MuscleRows | None = None) -> np.ndarray:  # DE passes (S − 2, P)
+        best = optimal_scales(problem, z, rows)
         return best["rmse"] + best["penalty"]
 
     de_stage, polish_stage = CALIBRATION_STAGES[0][0], CALIBRATION_STAGES[1][0]
@@ -584,8 +584,7 @@ def solve_step_h(problem: Problem, report: ProgressReporter | None = None) -> np
     rows = MuscleRows.of(problem, unpack)
     if rows is not None:  # the polish's trials move one unknown: one muscle's row to compute
         def polish(z: np.ndarray) -> np.ndarray:
-            best = optimal_scales(problem, z, rows)
-            return best["rmse"] + best["penalty"]
+            return objective(z, rows)
 
         def reference(z: np.ndarray) -> None:
             x = unit_scales(problem, z[:, None])
