@@ -160,8 +160,7 @@ class _Model:
         for name in (coords["hip"], coords["knee"], *(dep for dep, _ in coupled)):
             cset.get(name).set_clamped(False)
         self.state = self.model.initSystem()
-        self.hip = cset.get(coords["hip"])
-        self.knee = cset.get(coords["knee"])
+        self.hip, self.knee = cset.get(coords["hip"]), cset.get(coords["knee"])
         self.coupled = [(cset.get(dep), fn) for dep, fn in coupled]
         self.assemble = self._needs_assembly()
         self.muscles = {p: self.model.getMuscles().get(p) for ps in self.parts.values() for p in ps}
@@ -286,15 +285,17 @@ class _Model:
                 free.add(name)
         return frozenset(free)
 
-    def _unit_coupling_slots(self) -> dict[str, int]:
-        """joint -> slot in u of the hip / knee coordinate whose moment arm :meth:`_moment_arm`
-        reads as one entry of J^T F. ``MomentArmSolver`` multiplies J^T F (+ the path's mobility
-        forces) by the coupling vector (the speeds that satisfy the constraints when only this
-        coordinate moves: a state copy realized to Velocity and projected, the cost of each
-        call); with no enforced constraint naming the coordinate and only couplers enforced, it is
-        the unit vector of the slot. Checked bit for bit against ``computeMomentArm`` at four
-        poses for every part, else that joint asks OpenSim (issue 9: hip on both shared models,
-        knee on gait2392; 7 254 calls per model identical)."""
+    def _unit_coupling_slots(self) -> dict[str, tuple[int, tuple[int, ...]]]:
+        """joint -> (slot in u of the hip / knee coordinate, slots of the other coordinates constraints
+        name): :meth:`_moment_arm` reads the moment arm as one entry of g = J^T F (+ the path's mobility
+        forces). ``MomentArmSolver`` dots g with the coupling vector (the speeds that satisfy the
+        constraints when only this coordinate moves: a state copy realized to Velocity and projected,
+        the cost of each call). With only couplers enforced it is the slot's unit vector for a
+        coordinate no constraint names; for one a coupler names (Rajagopal's knee, which the patella
+        follows) 1 at the slot and 0 outside the named coordinates: where g is exactly 0 at the other
+        named slots (the hamstrings do not pull on the patella) the moment arm is g at the slot, else
+        OpenSim is asked (rectus femoris). Checked bit for bit against ``computeMomentArm`` at four poses
+        for every part, else that joint asks OpenSim (issue 9: hip and knee on both shared models)."""
         cons, named = self.model.getConstraintSet(), set()
         for i in range(cons.getSize()):
             if not cons.get(i).get_isEnforced():
@@ -308,13 +309,18 @@ class _Model:
         # zero forces that _moment_arm copies at every call (a copy costs a third of new vectors)
         self._no_forces = self.osim.VectorOfSpatialVec(self.model.getBodySet().getSize() + 1, self.osim.SpatialVec(zero, zero))
         self._no_mobility, self._generalized = self.osim.Vector(nu, 0.0), self.osim.Vector(nu, 0.0)
-        for joint, coordinate in (("hip", self.hip), ("knee", self.knee)):
+        cset, unit = self.model.getCoordinateSet(), {}
+        for name in {self.hip.getName(), self.knee.getName(), *named}:
             self.state.updU().setToZero()
-            coordinate.setSpeedValue(self.state, 1.0)
+            cset.get(name).setSpeedValue(self.state, 1.0)
             u = self.state.getU().to_numpy()
             self.state.updU().setToZero()
-            if coordinate.getName() not in named and np.count_nonzero(u) == 1 and u.max() == 1.0:
-                slots[joint] = int(np.argmax(u))
+            unit[name] = int(np.argmax(u)) if np.count_nonzero(u) == 1 and u.max() == 1.0 else None
+        for joint, coordinate in (("hip", self.hip), ("knee", self.knee)):
+            name = coordinate.getName()
+            others = tuple(unit[n] for n in sorted(named - {name}))
+            if unit[name] is not None and (name not in named or None not in others):  # (hip: unit vector)
+                slots[joint] = (unit[name], others if name in named else ())
         bits = lambda x: np.float64(x).tobytes()  # noqa: E731
         for joint in list(slots):
             coordinate = self.hip if joint == "hip" else self.knee
@@ -331,15 +337,19 @@ class _Model:
                     break
         return slots
 
-    def _moment_arm(self, path, joint: str, slots: dict[str, int] | None = None) -> float:
+    def _moment_arm(self, path, joint: str, slots: dict | None = None) -> float:
         """``computeMomentArm`` of ``path`` about the hip or knee (model sign), state at Position."""
         slots = self.unit_slots if slots is None else slots
+        coordinate = self.hip if joint == "hip" else self.knee
         if joint not in slots:
-            return path.computeMomentArm(self.state, self.hip if joint == "hip" else self.knee)
+            return path.computeMomentArm(self.state, coordinate)
         forces, mobility = self.osim.VectorOfSpatialVec(self._no_forces), self.osim.Vector(self._no_mobility)
         path.addInEquivalentForces(self.state, 1.0, forces, mobility)  # (into the zero copies)
         self._matter.multiplyBySystemJacobianTranspose(self.state, forces, self._generalized)  # (overwrites it)
-        return self._generalized.get(slots[joint]) + mobility.get(slots[joint])
+        slot, others = slots[joint]
+        if any(self._generalized.get(j) + mobility.get(j) != 0.0 for j in others):
+            return path.computeMomentArm(self.state, coordinate)  # the path pulls on a coupled coordinate
+        return 0.0 + (self._generalized.get(slot) + mobility.get(slot))  # (the dot product's sum starts at +0)
 
     def _check_signs(self) -> None:
         hip_ = self._lengths(np.array([0.0, 30 * _DEG]), np.zeros(2))
@@ -564,17 +574,13 @@ def muscles_from_osim(path, side: str = "r", *, parts=None, coordinates=None,
         report["range_limits"] = limits
         reports[name] = report
         muscles.append(LumpedMuscle(path=path_model, name=name, **model.parameters(name)))
-        errors = [report[k] for k in ("max_length_error", "max_hip_moment_arm_error",
-                                      "max_knee_moment_arm_error")]
+        errors = [report[k] for k in ("max_length_error", "max_hip_moment_arm_error", "max_knee_moment_arm_error")]
         bars = (LENGTH_TOLERANCE, MOMENT_ARM_TOLERANCE, MOMENT_ARM_TOLERANCE)
         report["meets_error_bars"] = all(e <= b for e, b in zip(errors, bars))
         if not report["meets_error_bars"]:
-            warnings.warn(
-                f"{model.path}: {name}: no polynomial up to order {fit.max_order} meets the error "
-                f"bars (length {errors[0] * 1e3:.2f} mm, moment arms {errors[1] * 1e3:.2f} / "
-                f"{errors[2] * 1e3:.2f} mm)",
-                stacklevel=2,
-            )
+            warnings.warn(f"{model.path}: {name}: no polynomial up to order {fit.max_order} meets the error bars "
+                          f"(length {errors[0] * 1e3:.2f} mm, moment arms {errors[1] * 1e3:.2f} / "
+                          f"{errors[2] * 1e3:.2f} mm)", stacklevel=2)
     osim = model.osim
     meta = {
         "source": {"file": model.path.name, "sha256": _sha256(model.path)},
@@ -583,16 +589,9 @@ def muscles_from_osim(path, side: str = "r", *, parts=None, coordinates=None,
         "knee_flexion_sign_of_model": model.knee_sign,
         "opensim_version": osim.GetVersion().split("-")[0],
         "conventions": "angles in rad, hip and knee positive in flexion; moment arm = -dL/dq [m]",
-        "fit": {
-            "hip_range": list(fit.hip_range),
-            "knee_range": list(fit.knee_range),
-            "hip_step": fit.hip_step,
-            "knee_step": fit.knee_step,
-            "length_tolerance": LENGTH_TOLERANCE,
-            "moment_arm_tolerance": MOMENT_ARM_TOLERANCE,
-            "margin": fit.margin,
-            "muscles": reports,
-        },
+        "fit": {"hip_range": list(fit.hip_range), "knee_range": list(fit.knee_range), "hip_step": fit.hip_step,
+                "knee_step": fit.knee_step, "length_tolerance": LENGTH_TOLERANCE,
+                "moment_arm_tolerance": MOMENT_ARM_TOLERANCE, "margin": fit.margin, "muscles": reports},
     }
     for key, value in (metadata or {}).items():  # dicts are merged one level deep
         both_dicts = isinstance(value, dict) and isinstance(meta.get(key), dict)
