@@ -268,11 +268,23 @@ def test_missing_coordinate_and_bad_options(osim, shared_data, tmp_path):
 
 
 def test_degrootefregly_muscles_read_the_same(osim, shared_data, tmp_path):
-    """DeGrooteFregly2016Muscle keeps the parameters where Thelen2003Muscle does."""
+    """DeGrooteFregly2016Muscle keeps the parameters where Thelen2003Muscle does.
+
+    Only the lumped muscles' parts are converted and kept (the model's other muscles are removed
+    first): what is read here, the parts' classes, parameters and path fits, is the same, bit for
+    bit, as with all 92 muscles converted (checked 2026-12-17, issue 9: the anatomy's to_dict
+    equal but for the file's sha256), and OpenSim's replaceMuscles of the other 83 was ~90 % of
+    this test's CPU."""
     from exotendon.osim_anatomy import muscles_from_osim
     from exotendon.path_fit import PathFit
 
-    model = osim.Model(str(shared_data / MODELS["falisse2019_subject1"][0]))
+    file, _, parts = MODELS["falisse2019_subject1"]
+    model = osim.Model(str(shared_data / file))
+    keep = {p for names in parts.values() for p in names}
+    forces = model.updForceSet()
+    for i in reversed(range(forces.getSize())):
+        if osim.Muscle.safeDownCast(forces.get(i)) is not None and forces.get(i).getName() not in keep:
+            forces.remove(i)
     osim.DeGrooteFregly2016Muscle.replaceMuscles(model)
     model.finalizeConnections()
     f = tmp_path / "degroote.osim"
