@@ -273,7 +273,7 @@ def test_degrootefregly_muscles_read_the_same(osim, shared_data, tmp_path):
     Only the lumped muscles' parts are converted and kept (the model's other muscles are removed
     first): what is read here, the parts' classes, parameters and path fits, is the same, bit for
     bit, as with all 92 muscles converted (checked 2026-12-17, issue 9: the anatomy's to_dict
-    equal but for the file's sha256), and OpenSim's replaceMuscles of the other 83 was ~90 % of
+    equal but for the file's sha256), and OpenSim's replaceMuscles of the other 83 was ~70 % of
     this test's CPU."""
     from exotendon.osim_anatomy import muscles_from_osim
     from exotendon.path_fit import PathFit
