@@ -79,14 +79,39 @@ def reference(osim, subject):
     return _reference(osim, path, sign, parts, POSES)
 
 
+#: The dense grid of :func:`test_dense_grid_of_the_walking_range`: 3.2° x 4°, neither the fit grid
+#: (2.5° x 5°) nor its cell centres.
+DENSE_HIP, DENSE_KNEE = (a.ravel() for a in np.meshgrid(np.linspace(-35, 60, 31) * DEG, np.linspace(0, 100, 26) * DEG,
+                                                         indexing="ij"))
+
+
+def _take(samples, rows: slice):
+    """The poses ``rows`` of an :class:`~exotendon.osim_anatomy.OsimPathSamples`."""
+    from exotendon.osim_anatomy import OsimPathSamples
+
+    tables = [{p: v[rows] for p, v in t.items()} for t in (samples.length, samples.hip_moment_arm, samples.knee_moment_arm)]
+    return OsimPathSamples(samples.hip[rows], samples.knee[rows], samples.parts, samples.max_isometric_force, *tables)
+
+
 @pytest.fixture(scope="module")
-def samples(osim, subject):
-    """``sample_osim_paths(path, hip, knee)`` at :data:`POSES` with the defaults (right side), read
-    by four tests; one call per subject (each call opens the model afresh: the same bits)."""
+def sampled(osim, subject):
+    """``sample_osim_paths(path, hip, knee, parts=..., knee_flexion_sign=...)`` (right side) at
+    :data:`POSES`, then at the dense grid: one call (one opened model) per subject for the four
+    tests that read the six poses and the dense grid's. The same bits as a call for each (each
+    opens the model afresh; checked 2026-12-17, issue 9, on both subjects), and the parts and
+    knee sign given are the ones found by default (:func:`test_moment_arms_and_lengths_at_the_six_poses`)."""
     from exotendon.osim_anatomy import sample_osim_paths
 
+    name, path, sign, parts = subject
     hip, knee = (np.array(v) * DEG for v in zip(*POSES))
-    return sample_osim_paths(subject[1], hip, knee)
+    return sample_osim_paths(path, np.concatenate([hip, DENSE_HIP]), np.concatenate([knee, DENSE_KNEE]), parts=parts,
+                             knee_flexion_sign=sign)
+
+
+@pytest.fixture(scope="module")
+def samples(sampled):
+    """The sampler at :data:`POSES` (read by four tests)."""
+    return _take(sampled, slice(0, len(POSES)))
 
 
 def _reference(osim, path, sign, parts, poses):
@@ -188,15 +213,12 @@ def test_sampled_moment_arms_are_opensims_bit_for_bit(osim, subject, samples):
                 name, part, h, k)
 
 
-def test_dense_grid_of_the_walking_range(osim, subject):
-    from exotendon.osim_anatomy import sample_osim_paths
-
+def test_dense_grid_of_the_walking_range(osim, subject, sampled):
     name, path, sign, parts = subject
     anatomy = load_anatomy(name)
-    # 3.2° x 4°, neither the fit grid (2.5° x 5°) nor its cell centres
-    h, k = np.meshgrid(np.linspace(-35, 60, 31) * DEG, np.linspace(0, 100, 26) * DEG, indexing="ij")
-    hip, knee = h.ravel(), k.ravel()
-    samples = sample_osim_paths(path, hip, knee, parts=parts, knee_flexion_sign=sign)
+    hip, knee = DENSE_HIP, DENSE_KNEE
+    samples = _take(sampled, slice(len(POSES), None))  # sample_osim_paths(path, hip, knee, parts=parts, knee_flexion_sign=sign)
+    assert np.array_equal(samples.hip, hip) and np.array_equal(samples.knee, knee)
     for muscle in MUSCLES:
         p = anatomy.muscle(muscle).path
         inside = p.in_range(hip, knee)
