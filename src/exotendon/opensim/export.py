@@ -55,7 +55,6 @@ __all__ = [
     "geometry_arrays",
     "load_model",
     "print_model",
-    "append_forces",
     "check_target",
 ]
 
@@ -69,26 +68,6 @@ def _body(osim: Any, name: str, mass: float, length: float, com_fraction: float,
     # inertia matrix physical (triangle inequality) without claiming a literature value.
     inertia = osim.Inertia(i_transverse, 0.1 * i_transverse, i_transverse)
     return osim.Body(name, mass, osim.Vec3(0.0, -com_fraction * length, 0.0), inertia)
-
-
-def append_forces(model: Any, forces: Any) -> None:
-    """Append copies of ``forces`` to ``model``'s force set, finalized once at the next
-    ``finalizeConnections`` / ``initSystem``: the model ``model.addForce`` builds one by one,
-    which finalizes the whole model after each force (OpenSim re-parses every muscle's path
-    expression each time: most of the cost of building a subject's export).
-
-    Examples
-    --------
-    >>> osim = import_opensim()
-    >>> model = build_model(OsimModelSpec.example())
-    >>> append_forces(model, [osim.CoordinateActuator(HIP_COORDINATE)])
-    >>> model.finalizeConnections()
-    >>> model.getForceSet().getSize()
-    6
-    """
-    force_set = model.updForceSet()
-    for force in forces:
-        force_set.cloneAndAppend(force)
 
 
 def build_model(spec: OsimModelSpec) -> Any:
@@ -151,7 +130,6 @@ def build_model(spec: OsimModelSpec) -> Any:
         coord.setRangeMax(hi)
         coord.setDefaultValue(0.0)
 
-    forces = []
     for i, name in enumerate(spec.names):
         expr, coords = length_expression(spec, i)
         function = osim.ExpressionBasedFunction()
@@ -178,13 +156,13 @@ def build_model(spec: OsimModelSpec) -> Any:
         muscle.set_ignore_tendon_compliance(bool(spec.rigid_tendon))
         muscle.set_fiber_damping(0.0)
         muscle.set_path(path)
-        forces.append(muscle)
+        model.addForce(muscle)
 
     # The EET: the spring's own expression; by default eq. (20), M_J = J*(theta_e - q) for
     # q < theta_e, else 0 (flexion positive).
     spring = osim.ExpressionBasedCoordinateForce(HIP_COORDINATE, spring_expression(spec))
     spring.setName(SPRING_NAME)
-    append_forces(model, [*forces, spring])
+    model.addForce(spring)
     model.finalizeConnections()
     model.initSystem()
     return model

@@ -41,7 +41,7 @@ import xarray as xr
 from .._fields import check_fields, choice, integer, quantity
 from ..errors import ParameterError
 from ..numerics import periodic_derivative
-from .export import append_forces, build_model, spec_from_calibration
+from .export import build_model, spec_from_calibration
 from .model import HIP_COORDINATE, KNEE_COORDINATE, OsimModelSpec, import_opensim
 from .so_model import piecewise_function
 
@@ -153,13 +153,11 @@ def _forward_model(spec: OsimModelSpec, time: np.ndarray, activation: np.ndarray
     # a torque T z on the femur is the generalized force (T, 0) on (hip, knee), on the tibia (T, −T)
     tibia = -feedforward[1]
     femur = feedforward[0] - tibia
-    forces = []  # appended at once (append_forces: one finalization, not one per force)
     for name, body, torque in (("feedforward_femur", "femur", femur), ("feedforward_tibia", "tibia", tibia)):
         pf = osim.PrescribedForce(name, bodies.get(body))
         pf.setTorqueFunctions(osim.Constant(0.0), osim.Constant(0.0), piecewise_function(osim, time, torque))
         pf.set_forceIsGlobal(True)
-        pf.updSocket("frame").setConnecteePath(bodies.get(body).getAbsolutePathString())
-        forces.append(pf)
+        model.addForce(pf)
     controller = osim.PrescribedController()
     controller.setName("exotendon_activations")
     muscles = model.updMuscles()
@@ -175,8 +173,7 @@ def _forward_model(spec: OsimModelSpec, time: np.ndarray, activation: np.ndarray
         actuator.setOptimalForce(1.0)
         actuator.setMinControl(-math.inf)
         actuator.setMaxControl(math.inf)
-        forces.append(actuator)
-    append_forces(model, forces)
+        model.addForce(actuator)
     model.finalizeConnections()
     return model
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from .evaluate import checked_samples
-from .export import append_forces, build_model
+from .export import build_model
 from .model import (
     HIP_COORDINATE,
     KNEE_COORDINATE,
@@ -160,15 +160,12 @@ def static_optimization_model(spec: OsimModelSpec, time: Any, hip_demand: Any,
     torques = [(HIP_DEMAND_NAME, bodies.get("femur"), femur_torque)]
     if knee is not None:
         torques.append((KNEE_DEMAND_NAME, bodies.get("tibia"), knee))
-    forces = []
     for force_name, body, torque in torques:
         prescribed = osim.PrescribedForce(force_name, body)
         prescribed.setTorqueFunctions(osim.Constant(0.0), osim.Constant(0.0),
                                       piecewise_function(osim, t, torque))
         prescribed.set_forceIsGlobal(True)
-        # (a copy keeps the connectee's path, not the connectee: the path addForce would write)
-        prescribed.updSocket("frame").setConnecteePath(body.getAbsolutePathString())
-        forces.append(prescribed)
+        model.addForce(prescribed)
     knee_optimal = KNEE_RESERVE_OPTIMAL_FORCE if knee is None else HIP_RESERVE_OPTIMAL_FORCE
     for coordinate, optimal in ((KNEE_COORDINATE, knee_optimal),
                                 (HIP_COORDINATE, HIP_RESERVE_OPTIMAL_FORCE)):
@@ -177,8 +174,7 @@ def static_optimization_model(spec: OsimModelSpec, time: Any, hip_demand: Any,
         reserve.setOptimalForce(optimal)
         reserve.setMinControl(-math.inf)
         reserve.setMaxControl(math.inf)
-        forces.append(reserve)
-    append_forces(model, forces)
+        model.addForce(reserve)
     model.finalizeConnections()
     model.initSystem()
     return model
