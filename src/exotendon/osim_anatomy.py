@@ -327,7 +327,7 @@ class _Model:
             for h, k in ((0.0, 0.0), (30 * _DEG, 0.0), (20 * _DEG, 60 * _DEG), (-20 * _DEG, 90 * _DEG)):
                 self._pose(h, k)
                 try:
-                    same = all(bits(self._moment_arm(m.getGeometryPath(), joint, slots))
+                    same = all(bits(self._moment_arm(m.getGeometryPath(), (joint,), slots)[0])
                                == bits(m.getGeometryPath().computeMomentArm(self.state, coordinate))
                                for m in self.muscles.values())
                 except RuntimeError:  # e.g. a body count that is not the mobilized bodies'
@@ -337,19 +337,21 @@ class _Model:
                     break
         return slots
 
-    def _moment_arm(self, path, joint: str, slots: dict | None = None) -> float:
-        """``computeMomentArm`` of ``path`` about the hip or knee (model sign), state at Position."""
-        slots = self.unit_slots if slots is None else slots
-        coordinate = self.hip if joint == "hip" else self.knee
-        if joint not in slots:
-            return path.computeMomentArm(self.state, coordinate)
-        forces, mobility = self.osim.VectorOfSpatialVec(self._no_forces), self.osim.Vector(self._no_mobility)
-        path.addInEquivalentForces(self.state, 1.0, forces, mobility)  # (into the zero copies)
-        self._matter.multiplyBySystemJacobianTranspose(self.state, forces, self._generalized)  # (overwrites it)
-        slot, others = slots[joint]
-        if any(self._generalized.get(j) + mobility.get(j) != 0.0 for j in others):
-            return path.computeMomentArm(self.state, coordinate)  # the path pulls on a coupled coordinate
-        return 0.0 + (self._generalized.get(slot) + mobility.get(slot))  # (the dot product's sum starts at +0)
+    def _moment_arm(self, path, joints: tuple, slots: dict | None = None) -> list[float]:
+        """``computeMomentArm`` of ``path`` about each of ``joints`` ("hip", "knee"; model sign; state at Position)."""
+        slots, out, mobility = self.unit_slots if slots is None else slots, [], None
+        for joint in joints:
+            coordinate = self.hip if joint == "hip" else self.knee
+            if joint in slots and mobility is None:
+                forces, mobility = self.osim.VectorOfSpatialVec(self._no_forces), self.osim.Vector(self._no_mobility)
+                path.addInEquivalentForces(self.state, 1.0, forces, mobility)  # (into the zero copies)
+                self._matter.multiplyBySystemJacobianTranspose(self.state, forces, self._generalized)  # (overwrites it)
+            slot, others = slots.get(joint, (None, ()))
+            if slot is None or any(self._generalized.get(j) + mobility.get(j) != 0.0 for j in others):
+                out.append(path.computeMomentArm(self.state, coordinate))  # (or the path pulls on a coupled coordinate)
+            else:  # (the dot product's sum starts at +0)
+                out.append(0.0 + (self._generalized.get(slot) + mobility.get(slot)))
+        return out
 
     def _check_signs(self) -> None:
         hip_ = self._lengths(np.array([0.0, 30 * _DEG]), np.zeros(2))
@@ -388,9 +390,8 @@ class _Model:
             for p, m in self.muscles.items():
                 path = m.getGeometryPath()
                 tables["L"][p][n] = m.getLength(self.state)
-                tables["h"][p][n] = self._moment_arm(path, "hip")
-                arm = 0.0 if p in self.knee_free else self._moment_arm(path, "knee")
-                tables["k"][p][n] = self.knee_sign * arm
+                arms = self._moment_arm(path, ("hip",) if p in self.knee_free else ("hip", "knee"))
+                tables["h"][p][n], tables["k"][p][n] = arms[0], self.knee_sign * (arms[1] if len(arms) > 1 else 0.0)
         fmax = {p: m.getMaxIsometricForce() for p, m in self.muscles.items()}
         return OsimPathSamples(hip, knee, dict(self.parts), fmax, tables["L"], tables["h"], tables["k"])
 
