@@ -30,22 +30,7 @@ Examples
 
 from __future__ import annotations
 
-from .crosscheck import (
-    StaticOptimizationOptions,
-    StaticOptimizationRun,
-    opensim_static_optimization,
-    opensim_stiffness_sweep,
-)
-from .evaluate import muscle_equilibrium, path_kinematics
-from .export import (
-    build_model,
-    geometry_arrays,
-    load_model,
-    spec_from_calibration,
-    spec_from_parts,
-    to_osim,
-    write_osim,
-)
+from .._lazy import LazyNames
 from .model import (
     HIP_COORDINATE,
     HIP_COORDINATE_PATH,
@@ -73,19 +58,24 @@ from .model import (
     length_expression,
     spring_expression,
 )
-from .metabolics import compare_metabolic_probes, metabolic_states, opensim_metabolic_power
-from .results import OpenSimResultFiles, write_opensim_results
-from .so_model import (
-    HIP_DEMAND_NAME,
-    HIP_RESERVE_OPTIMAL_FORCE,
-    KNEE_DEMAND_NAME,
-    KNEE_RESERVE_OPTIMAL_FORCE,
-    SO_CONVERGENCE_CRITERION,
-    SO_MAX_ITERATIONS,
-    SO_SEGMENT_INERTIA,
-    SO_SEGMENT_MASS,
-    static_optimization_model,
-)
+
+# public name -> the module that defines it (relative to this package), imported on first use
+# (PEP 562): ``from exotendon.opensim import build_model`` imports the exporter alone, not the
+# cross-checks and xarray (~0.35 CPU-s); the names of .model above are always there.
+_API: dict[str, str] = {
+    **{name: ".crosscheck" for name in (
+        "StaticOptimizationOptions", "StaticOptimizationRun", "opensim_static_optimization", "opensim_stiffness_sweep")},
+    "muscle_equilibrium": ".evaluate", "path_kinematics": ".evaluate",
+    **{name: ".export" for name in (
+        "build_model", "geometry_arrays", "load_model", "spec_from_calibration", "spec_from_parts", "to_osim",
+        "write_osim")},
+    **{name: ".metabolics" for name in ("compare_metabolic_probes", "metabolic_states", "opensim_metabolic_power")},
+    "OpenSimResultFiles": ".results", "write_opensim_results": ".results",
+    **{name: ".so_model" for name in (
+        "HIP_DEMAND_NAME", "HIP_RESERVE_OPTIMAL_FORCE", "KNEE_DEMAND_NAME", "KNEE_RESERVE_OPTIMAL_FORCE",
+        "SO_CONVERGENCE_CRITERION", "SO_MAX_ITERATIONS", "SO_SEGMENT_INERTIA", "SO_SEGMENT_MASS",
+        "static_optimization_model")},
+}
 
 __all__ = [
     "OpenSimUnavailableError",
@@ -141,3 +131,8 @@ __all__ = [
     "HIP_DEMAND_NAME",
     "KNEE_DEMAND_NAME",
 ]
+
+
+_LAZY = LazyNames(__name__, _API)
+__getattr__ = _LAZY.getattr
+__dir__ = _LAZY.dir
