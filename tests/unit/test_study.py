@@ -191,15 +191,17 @@ def test_study_summary_and_report_carry_the_flags(default_calibration, default_s
     assert "EMG channel flags: crosstalk and baseline" in page and "yes: vastus_lateralis, r = 0.92" in page
 
 
-def test_a_trial_without_neighbour_channels_has_an_empty_crosstalk_set_and_the_same_model(default_gait):
+def test_a_trial_without_neighbour_channels_has_an_empty_crosstalk_set_and_the_same_model(default_gait,
+                                                                                          quick_calibration):
     import dataclasses
 
     from exotendon.calibration import CalibrationSettings, calibrate
     from exotendon.report.emg_flags import flags_from_record
 
     bare = dataclasses.replace(default_gait, emg_auxiliary={})
-    short = CalibrationSettings(popsize=6, maxiter=8)
-    with_aux, without = calibrate(default_gait, short), calibrate(bare, short)
+    # with the auxiliary channels: the session's quick_calibration, calibrate(load_gait(),
+    # CalibrationSettings(popsize=4, maxiter=3)) (root conftest.py); without them, the same call
+    with_aux, without = quick_calibration, calibrate(bare, CalibrationSettings(popsize=4, maxiter=3))
     record = json.loads(without.timeseries.attrs["emg_crosstalk"])
     assert record["crosstalk"] == [] and record["pairs"] == []
     assert record["neighbours"] == {c: [] for c in record["checked"]}
