@@ -31,9 +31,10 @@ import numpy as np
 from .. import geometry as geometry_module
 from .._curve_blocks import curve_blocks
 from ..muscle import MIN_FIBER_PROJECTION
-from .objective import EmgReference
+from .objective import EmgReference, KneeBand
 
-__all__ = ["FixedInputs", "forward_fixed", "MuscleRows", "objective_constants", "rigid_forces", "delayed_activation", "differential_evolution", "pattern_search", "PATTERN_SWEEPS", "PATTERN_STEP",
+__all__ = ["FixedInputs", "forward_fixed", "MuscleRows", "objective_constants", "rigid_forces", "delayed_activation",
+           "scaled_activation", "box_scales", "differential_evolution", "pattern_search", "PATTERN_SWEEPS", "PATTERN_STEP",
            "PATTERN_MIN_STEP", "PATTERN_OFFSETS"]
 
 
@@ -43,6 +44,7 @@ class FixedInputs:
 
     mtu_length: np.ndarray  # m
     mtu_velocity: np.ndarray  # m/s
+    shortening_velocity: np.ndarray  # −mtu_velocity [m/s] (f_V reads −v / (v_max l0) = shortening / (v_max l0))
     hip_arm: np.ndarray  # m
     knee_arm: np.ndarray  # m
     spectrum: np.ndarray | None  # (M, K) rfft of the EMG activation (test_curves = "emg")
@@ -72,7 +74,7 @@ class FixedInputs:
         n = emg.shape[-1]
         col = lambda a: np.asarray(a, dtype=float)[:, None]  # noqa: E731
         return cls(
-            mtu_length=lmt, mtu_velocity=vmt, hip_arm=hip_arm, knee_arm=knee_arm,
+            mtu_length=lmt, mtu_velocity=vmt, shortening_velocity=-vmt, hip_arm=hip_arm, knee_arm=knee_arm,
             spectrum=np.fft.rfft(emg, axis=-1) if spectral else None,
             angular=2.0 * np.pi * np.arange(n // 2 + 1) / float(stride_time),
             fmax=col(arrays.max_isometric_force), l0=col(arrays.optimal_fiber_length),
@@ -110,6 +112,15 @@ def delayed_activation(fixed: FixedInputs, n: int, delay: np.ndarray, shape: np.
     return out
 
 
+def scaled_activation(offset: np.ndarray, gain: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """``o + (1 − o) g e`` (P, M, N) from ``offset``, ``gain`` (P, M) and ``e`` (P, M, N), in
+    ``e``'s buffer (overwritten): the operations of the expression in its order, ``((1 − o) g) e``
+    then the sum with ``o`` (addition commutes exactly), the same bits without two temporaries."""
+    o = offset[..., None]
+    np.multiply((1.0 - o) * gain[..., None], e, out=e)
+    return np.add(o, e, out=e)
+
+
 @functools.lru_cache(maxsize=8)
 def _blocks(curves):
     """The in-place evaluators of a curve set (one per set)."""
@@ -134,8 +145,8 @@ def forward_fixed(problem: Any, u: dict[str, np.ndarray], activation: np.ndarray
     stretch = slack.max(axis=-1) / (l0 * f.cos_alpha0)[..., 0]  # (P, M) [l0] (monotone scaling)
     l_norm = np.maximum(slack, MIN_FIBER_PROJECTION * l0, out=slack)
     l_norm /= l0
-    v_norm = np.divide(f.mtu_velocity, f.vmax * l0, order="C")
-    np.negative(v_norm, out=v_norm)
+    # −(v / (v_max l0)) as (−v) / (v_max l0): IEEE division is sign-symmetric, the same bits
+    v_norm = np.divide(f.shortening_velocity, f.vmax * l0, order="C")
     # the curves in place (exotendon._curve_blocks: the same bits as the curve set's functions)
     blocks, flat = _blocks(curves), l_norm.reshape(-1)
     force, other = np.empty(l_norm.shape), np.empty(l_norm.shape)
@@ -176,6 +187,7 @@ class MuscleRows:
     def __init__(self, depends: np.ndarray) -> None:
         self.depends = np.asarray(depends, dtype=bool)
         self.x: np.ndarray | None = None
+        self._subsets: dict[bytes, Any] = {}  # muscle indices -> their rows of the fixed inputs
 
     @classmethod
     def of(cls, problem: Any, unpack: Any) -> "MuscleRows | None":
@@ -198,6 +210,18 @@ class MuscleRows:
         self.rows = {k: np.array(fwd[k][0]) for k in ("force", "fiber_stretch")}
         self.rows["envelope"] = delayed_activation(problem.fixed, problem.emg.shape[-1], u["delay"], u["shape"])[0]
 
+    def _subset(self, problem: Any, i: np.ndarray) -> SimpleNamespace:
+        """The forward model's inputs of the muscles ``i`` (one per changed pair), cached: the
+        trials of every sweep change the same pattern of muscles."""
+        key = i.tobytes()
+        if key not in self._subsets:
+            f = problem.fixed
+            sub = replace(f, **{k: getattr(f, k)[i] for k in ("mtu_length", "mtu_velocity", "shortening_velocity",
+                                                              "hip_arm", "knee_arm", "spectrum", "fmax", "l0", "ls",
+                                                              "vmax", "cos_alpha0")})
+            self._subsets[key] = SimpleNamespace(fixed=sub, curves=problem.curves, base_scale=problem.base_scale[i])
+        return self._subsets[key]
+
     def changed(self, x: np.ndarray) -> np.ndarray:
         """(P, M): whether member p's row of muscle m differs from the reference's inputs."""
         differs = np.asarray(x, dtype=float) != self.x[:, None]  # (S, P); NaN differs
@@ -214,17 +238,13 @@ class MuscleRows:
         j, i = np.nonzero(self.changed(x))
         f = problem.fixed
         if j.size:  # the changed (member, muscle) pairs as the muscles of one member
-            sub = replace(f, **{k: getattr(f, k)[i] for k in ("mtu_length", "mtu_velocity", "hip_arm", "knee_arm",
-                                                              "spectrum", "fmax", "l0", "ls", "vmax", "cos_alpha0")})
+            sub = self._subset(problem, i)
             pu = {k: u[k][j, i][None] for k in ROW_UNKNOWNS}
-            e = delayed_activation(sub, problem.emg.shape[-1], pu["delay"], pu["shape"])
-            a = pu["offset"][..., None] + (1.0 - pu["offset"][..., None]) * pu["gain"][..., None] * e
-            rows = forward_fixed(SimpleNamespace(fixed=sub, curves=problem.curves, base_scale=problem.base_scale[i]),
-                                 pu, a)
-            out["force"][j, i], out["envelope"][j, i] = rows["force"][0], e[0]
-            out["fiber_stretch"][j, i] = rows["fiber_stretch"][0]
-        e = out.pop("envelope")
-        activation = u["offset"][..., None] + (1.0 - u["offset"][..., None]) * u["gain"][..., None] * e
+            e = delayed_activation(sub.fixed, problem.emg.shape[-1], pu["delay"], pu["shape"])
+            out["envelope"][j, i] = e[0]
+            rows = forward_fixed(sub, pu, scaled_activation(pu["offset"], pu["gain"], e))
+            out["force"][j, i], out["fiber_stretch"][j, i] = rows["force"][0], rows["fiber_stretch"][0]
+        activation = scaled_activation(u["offset"], u["gain"], out.pop("envelope"))
         return {**out, "activation": activation, "hip_arm": f.hip_arm, "knee_arm": f.knee_arm,
                 "mtu_length": f.mtu_length, "mtu_velocity": f.mtu_velocity}
 
@@ -235,13 +255,53 @@ def objective_constants(problem: Any) -> dict[str, Any]:
     computed them per call: ``sides`` (2, M) the flexor / extensor rows, ``r`` (N,) the target
     minus the passive moment [N·m/kg] and ``rr`` its squared norm, ``per_force`` (M, N) the hip
     moment per unit force scale with the fixed inputs (else None), ``biarticular`` (M,) and
-    ``emg`` the :class:`~exotendon.calibration.objective.EmgReference` of the EMG term."""
+    ``emg`` the :class:`~exotendon.calibration.objective.EmgReference` of the EMG term, ``knee``
+    the :class:`~exotendon.calibration.objective.KneeBand` of the knee term (or None) and
+    ``knee_arm`` the biarticular rows of the fixed knee moment arms (else None)."""
     r = problem.target - problem.passive / problem.settings.model_mass
     per_force = (None if problem.fixed is None
                  else problem.fixed.hip_arm / problem.base_scale[:, None] / problem.settings.model_mass)
+    bi = np.asarray(problem.biarticular, dtype=bool)
     return {"sides": np.stack([problem.flexor, ~problem.flexor]).astype(float), "r": r, "rr": float(r @ r),
-            "per_force": per_force, "biarticular": np.asarray(problem.biarticular, dtype=bool),
-            "emg": None if problem.emg_weight is None else EmgReference.of(problem.emg_reference, problem.emg_weight)}
+            "per_force": per_force, "biarticular": bi,
+            "emg": None if problem.emg_weight is None else EmgReference.of(problem.emg_reference, problem.emg_weight),
+            "knee": None if problem.knee_target is None else KneeBand.of(problem.knee_target),
+            "knee_arm": None if problem.fixed is None else problem.fixed.knee_arm[bi]}
+
+
+def box_scales(uu: np.ndarray, ww: np.ndarray, uw: np.ndarray, ur: np.ndarray, wr: np.ndarray, rr: float,
+               bounds: tuple[float, float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The five candidates of the box-constrained (m, n) of
+    :func:`~exotendon.calibration.problem.optimal_scales` and their squared errors, (5, P) each.
+
+    From the (P,) products of the flexor and extensor moments ``u``, ``w`` and the residual
+    target ``r`` (``uu`` = u·u, ``uw`` = u·w, ``ur`` = u·r, ...; ``rr`` = r·r): row 0 the
+    unconstrained solution clipped to the box, rows 1-2 m on its bounds with the best n, rows
+    3-4 n on its bounds with the best m.  One array operation per formula for all five.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> one = np.ones(1)
+    >>> cm, cn, sse = box_scales(one, one, 0 * one, one, 2 * one, 5.0, (0.5, 1.5))
+    >>> cm[:, 0].tolist(), cn[:, 0].tolist()
+    ([1.0, 0.5, 1.5, 1.0, 1.0], [1.5, 1.5, 1.5, 0.5, 1.5])
+    """
+    lo, hi = bounds
+    tiny = 1e-300
+    edges = np.array([[lo], [hi]])
+    p = np.shape(uu)[0]
+    cm, cn = np.empty((5, p)), np.empty((5, p))
+    det = uu * ww - uw * uw
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cm[0] = np.where(det > tiny, (ur * ww - wr * uw) / det, lo)
+        cn[0] = np.where(det > tiny, (wr * uu - ur * uw) / det, lo)
+        cm[1:3], cn[1:3] = edges, np.where(ww > tiny, (wr - edges * uw) / ww, lo)  # m on a bound, best n
+        cn[3:5], cm[3:5] = edges, np.where(uu > tiny, (ur - edges * uw) / uu, lo)  # n on a bound, best m
+    np.clip(cm, lo, hi, out=cm)
+    np.clip(cn, lo, hi, out=cn)
+    sse = cm**2 * uu + cn**2 * ww + 2 * cm * cn * uw - 2 * cm * ur - 2 * cn * wr + rr
+    return cm, cn, np.where(np.isfinite(sse), sse, np.inf)
 
 
 def rigid_forces(problem: Any, mtu_length: np.ndarray, mtu_velocity: np.ndarray, arrays: Any,

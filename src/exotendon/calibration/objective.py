@@ -38,8 +38,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["W_KNEE", "W_EMG", "W_REG", "W_EFFORT", "knee_share_error", "emg_disagreement", "EmgReference",
-           "regularization"]
+__all__ = ["W_KNEE", "W_EMG", "W_REG", "W_EFFORT", "knee_share_error", "KneeBand", "emg_disagreement",
+           "EmgReference", "regularization"]
 
 #: Weight of the knee-share term (N·m/kg per N·m/kg: the same units as the hip RMSE). Our choice,
 #: not a literature value: at 1 the hamstrings' early-stance co-contraction (against the
@@ -77,11 +77,37 @@ def knee_share_error(biarticular: np.ndarray, measured: np.ndarray) -> np.ndarra
     -------
     ndarray, shape (P,)
     """
-    measured = np.asarray(measured, dtype=float)
-    lo, hi = np.minimum(measured, 0.0), np.maximum(measured, 0.0)
-    b = np.asarray(biarticular, dtype=float)
-    out = np.maximum(b - hi, 0.0) + np.maximum(lo - b, 0.0)
-    return np.sqrt(np.mean(out**2, axis=-1))
+    return KneeBand.of(measured).error(biarticular)
+
+
+@dataclass(frozen=True)
+class KneeBand:
+    """The measurement-only half of :func:`knee_share_error`, computed once per problem: the band
+    ``[min(measured, 0), max(measured, 0)]`` (N,) each.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> band = KneeBand.of(np.array([0.2, -0.3, 0.1]))
+    >>> round(float(band.error(np.array([[0.4, -0.3, -0.1]]))[0]), 4)
+    0.1291
+    """
+
+    lo: np.ndarray
+    hi: np.ndarray
+
+    @classmethod
+    def of(cls, measured: np.ndarray) -> "KneeBand":
+        """From the measured net knee moment (N,)."""
+        measured = np.asarray(measured, dtype=float)
+        return cls(lo=np.minimum(measured, 0.0), hi=np.maximum(measured, 0.0))
+
+    def error(self, biarticular: np.ndarray) -> np.ndarray:
+        """:func:`knee_share_error` of ``biarticular`` (P, N), (P,): the same operations in the
+        same order, the band computed once."""
+        b = np.asarray(biarticular, dtype=float)
+        out = np.maximum(b - self.hi, 0.0) + np.maximum(self.lo - b, 0.0)
+        return np.sqrt(np.mean(out**2, axis=-1))
 
 
 def emg_disagreement(activation: np.ndarray, reference: np.ndarray, weights: np.ndarray) -> np.ndarray:

@@ -36,10 +36,10 @@ from ..emg import (EMD_DEFAULT, EMD_MAX, EMD_MIN, SHAPE_FACTOR_MAX, SHAPE_FACTOR
 from ..errors import ExotendonError, ParameterError
 from ..anatomical_model import anatomical_model
 from ..geometry import HipGeometry, PathGeometry
-from .kernel import (FixedInputs, MuscleRows, delayed_activation, differential_evolution, forward_fixed,
-                     objective_constants, pattern_search, rigid_forces)
+from .kernel import (FixedInputs, MuscleRows, box_scales, delayed_activation, differential_evolution, forward_fixed,
+                     objective_constants, pattern_search, rigid_forces, scaled_activation)
 from .no_emg import has_emg, hybrid_test_activations, so_test_activations
-from .objective import W_EFFORT, W_EMG, W_KNEE, W_REG, knee_share_error, regularization
+from .objective import W_EFFORT, W_EMG, W_KNEE, W_REG, regularization
 from .settings import (
     CALIBRATION_STAGES,
     DE_MUTATION,
@@ -334,7 +334,7 @@ def unpack(problem: Problem, x: np.ndarray) -> dict[str, np.ndarray]:
         strength, l0_factor, slack_factor = x[-3 * nm:-2 * nm].T, x[-2 * nm:-nm].T, x[-nm:].T
     else:
         strength = l0_factor = slack_factor = np.ones((p, nm))
-    scale = np.stack([m if flex else n for flex in problem.flexor], axis=-1) * strength  # (P, M)
+    scale = np.where(problem.flexor, m[:, None], n[:, None]) * strength  # (P, M): m for a flexor, else n
     return {"beta0": beta0, "scale": scale, "delay": delay, "gain": gain, "offset": offset,
             "shape": shape, "strength": strength, "l0_factor": l0_factor, "slack_factor": slack_factor}
 
@@ -350,8 +350,7 @@ def step_h_activation(problem: Problem, delay: np.ndarray, gain: np.ndarray,
     """
     if problem.settings.test_curves == "emg":
         if problem.fixed is not None and shape is not None:  # the stored spectrum (kernel.py)
-            e = delayed_activation(problem.fixed, problem.emg.shape[-1], delay, shape)
-            return offset[..., None] + (1.0 - offset[..., None]) * gain[..., None] * e
+            return scaled_activation(offset, gain, delayed_activation(problem.fixed, problem.emg.shape[-1], delay, shape))
         # a Fourier phase shift: smooth in d (linear interpolation has a kink at every sample)
         e = spectral_delay(problem.emg, np.asarray(delay, float), float(problem.gait.stride_time))
         if shape is not None:
@@ -455,7 +454,7 @@ def unit_scales(problem: Problem, z: np.ndarray) -> np.ndarray:
     and extensor (what :func:`optimal_scales` evaluates)."""
     p = z.shape[1]
     i_m, i_n = int(np.argmax(problem.flexor)), int(np.argmax(~problem.flexor))
-    return with_scales(problem, z, problem.base_scale[i_m] * np.ones(p), problem.base_scale[i_n] * np.ones(p))
+    return with_scales(problem, z, np.full(p, problem.base_scale[i_m]), np.full(p, problem.base_scale[i_n]))
 
 
 def optimal_scales(problem: Problem, z: np.ndarray, rows: MuscleRows | None = None) -> dict[str, np.ndarray]:
@@ -489,22 +488,7 @@ def optimal_scales(problem: Problem, z: np.ndarray, rows: MuscleRows | None = No
     r, rr = c["r"], c["rr"]  # (N,), target minus the passive moment
     uu, ww, uw = np.einsum("pn,pn->p", u, u), np.einsum("pn,pn->p", w, w), np.einsum("pn,pn->p", u, w)
     ur, wr = u @ r, w @ r
-    lo, hi = FORCE_SCALE_BOUNDS
-    tiny = 1e-300
-    det = uu * ww - uw * uw
-    with np.errstate(divide="ignore", invalid="ignore"):
-        m_free = np.where(det > tiny, (ur * ww - wr * uw) / det, lo)
-        n_free = np.where(det > tiny, (wr * uu - ur * uw) / det, lo)
-        cands_m, cands_n = [np.clip(m_free, lo, hi)], [np.clip(n_free, lo, hi)]
-        for m_edge in (lo, hi):  # m on a bound, best n
-            cands_m.append(np.full(p, m_edge))
-            cands_n.append(np.clip(np.where(ww > tiny, (wr - m_edge * uw) / ww, lo), lo, hi))
-        for n_edge in (lo, hi):  # n on a bound, best m
-            cands_n.append(np.full(p, n_edge))
-            cands_m.append(np.clip(np.where(uu > tiny, (ur - n_edge * uw) / uu, lo), lo, hi))
-    cm, cn = np.stack(cands_m), np.stack(cands_n)  # (5, P)
-    sse = cm**2 * uu + cn**2 * ww + 2 * cm * cn * uw - 2 * cm * ur - 2 * cn * wr + rr
-    sse = np.where(np.isfinite(sse), sse, np.inf)
+    cm, cn, sse = box_scales(uu, ww, uw, ur, wr, rr, FORCE_SCALE_BOUNDS)  # the five candidates (5, P)
     k = np.argmin(sse, axis=0)
     cols = np.arange(p)
     rmse = np.sqrt(np.maximum(sse[k, cols], 0.0) / r.size)
@@ -531,15 +515,17 @@ def extra_terms(problem: Problem, fwd: dict, m: np.ndarray, n: np.ndarray) -> di
     u = fwd["unknowns"]
     p = m.size
     out = {"knee": np.zeros(p), "emg": np.zeros(p), "regularization": np.zeros(p), "effort": np.zeros(p)}
-    sel = np.where(problem.flexor[None, :], m[:, None], n[:, None]) / problem.base_scale  # (P, M)
-    bi = problem.constants["biarticular"]
+    c = problem.constants
+    bi = c["biarticular"]
     if problem.knee_target is not None and np.any(bi):
+        sel = np.where(problem.flexor[bi], m[:, None], n[:, None]) / problem.base_scale[bi]  # (P, B)
+        arm = c["knee_arm"] if fwd["knee_arm"] is getattr(problem.fixed, "knee_arm", None) else fwd["knee_arm"][..., bi, :]
         knee = (fwd["knee_moment"][:, bi] if "knee_moment" in fwd  # step_h_forward's, else the forces'
-                else fwd["force"][:, bi] * fwd["knee_arm"][..., bi, :])
-        knee = (knee * sel[:, bi, None]).sum(axis=1)
-        out["knee"] = knee_share_error(knee / problem.settings.model_mass, problem.knee_target)
+                else fwd["force"][:, bi] * arm)
+        knee = (knee * sel[..., None]).sum(axis=1)
+        out["knee"] = c["knee"].error(knee / problem.settings.model_mass)  # objective.knee_share_error
     a = fwd["activation"]
-    out["emg"] = problem.constants["emg"].disagreement(a)  # objective.emg_disagreement
+    out["emg"] = c["emg"].disagreement(a)  # objective.emg_disagreement
     if problem.n_subject_factors:
         out["regularization"] = regularization(u["strength"], u["l0_factor"], u["slack_factor"])
     # effort: F_max and the EMG gain trade off (force ∝ scale · g), a valley the hip moment
