@@ -696,3 +696,28 @@ def test_shape_factor_map_same_bits_as_the_expression(shapes):
         want = np.where(small, u, np.expm1(safe * u) / np.expm1(safe))
         got = shape_factor_map(u, a_)
         assert np.shape(got) == np.shape(want) and np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("anatomy", ["paper", "five"])
+def test_lever_arm_paths_give_the_bits_of_the_geometry(gait, anatomy):
+    # kernel.lever_arm_paths (the lever-arm calibrations' MTU lengths and moment arms in one pass,
+    # β(t) once per joint) is geometry.mtu_length and geometry.moment_arms, bit for bit
+    from exotendon import parameters as P
+    from exotendon.calibration.kernel import lever_arm_paths
+
+    muscles = geometry = None
+    if anatomy == "five":  # a fifth, uniarticular muscle from a table (tests/unit/test_muscle_set.py)
+        from tests.unit.test_muscle_set import FIFTH, builtin_text
+
+        table = P.read_muscle_table(builtin_text() + FIFTH)
+        muscles, geometry = P.muscle_set(table), G.geometry_from_table(table)
+    settings = C.CalibrationSettings(variant="paper", emg_map={"tensor_fasciae_latae": "rectus_femoris"} if muscles else {})
+    problem = CP.Problem.build(gait, settings, muscles_h=muscles, geometry=geometry)
+    box = problem.bounds[:problem.n_beta]
+    beta = (box[:, :1] + np.random.default_rng(8).random((problem.n_beta, 37)) * (box[:, 1:] - box[:, :1])).T
+    for b in (beta, beta[:1], np.ascontiguousarray(beta)):
+        lmt, hip, knee = lever_arm_paths(problem, b)
+        arms = G.moment_arms(problem.hip, problem.knee, problem.geometry, beta=b)
+        np.testing.assert_array_equal(lmt, G.mtu_length(problem.hip, problem.knee, problem.geometry, beta=b))
+        np.testing.assert_array_equal(hip, arms.hip)
+        np.testing.assert_array_equal(knee, arms.knee)

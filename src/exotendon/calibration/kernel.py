@@ -34,7 +34,7 @@ from ..muscle import MIN_FIBER_PROJECTION
 from .objective import EmgReference, KneeBand
 
 __all__ = ["FixedInputs", "forward_fixed", "MuscleRows", "objective_constants", "rigid_forces", "delayed_activation",
-           "scaled_activation", "box_scales", "differential_evolution", "pattern_search", "PATTERN_SWEEPS", "PATTERN_STEP",
+           "scaled_activation", "box_scales", "lever_arm_paths", "differential_evolution", "pattern_search", "PATTERN_SWEEPS", "PATTERN_STEP",
            "PATTERN_MIN_STEP", "PATTERN_OFFSETS"]
 
 
@@ -257,7 +257,8 @@ def objective_constants(problem: Any) -> dict[str, Any]:
     moment per unit force scale with the fixed inputs (else None), ``biarticular`` (M,) and
     ``emg`` the :class:`~exotendon.calibration.objective.EmgReference` of the EMG term, ``knee``
     the :class:`~exotendon.calibration.objective.KneeBand` of the knee term (or None) and
-    ``knee_arm`` the biarticular rows of the fixed knee moment arms (else None)."""
+    ``knee_arm`` the biarticular rows of the fixed knee moment arms (else None), ``joints`` the
+    lever-arm geometry's ``joint_arrays`` of the hip and knee (else None)."""
     r = problem.target - problem.passive / problem.settings.model_mass
     per_force = (None if problem.fixed is None
                  else problem.fixed.hip_arm / problem.base_scale[:, None] / problem.settings.model_mass)
@@ -266,7 +267,28 @@ def objective_constants(problem: Any) -> dict[str, Any]:
             "per_force": per_force, "biarticular": bi,
             "emg": None if problem.emg_weight is None else EmgReference.of(problem.emg_reference, problem.emg_weight),
             "knee": None if problem.knee_target is None else KneeBand.of(problem.knee_target),
-            "knee_arm": None if problem.fixed is None else problem.fixed.knee_arm[bi]}
+            "knee_arm": None if problem.fixed is None else problem.fixed.knee_arm[bi],
+            "joints": {j: problem.geometry.joint_arrays(j) for j in ("hip", "knee")} if problem.n_beta else None}
+
+
+def lever_arm_paths(problem: Any, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """MTU lengths, hip and knee moment arms (P, M, N) [m] of the lever-arm geometry at β⁰ ``beta`` (P, B).
+
+    :func:`exotendon.geometry.mtu_length` and :func:`exotendon.geometry.moment_arms` in one
+    pass: β(t) = β⁰ + κ θ(t) of each joint computed once for both (and the joint arrays once
+    per problem, ``constants["joints"]``), every other operation theirs in their order, the
+    same bits (tests/unit/test_calibration.py).  ``beta`` must be finite (the caller checks).
+    """
+    length = problem.geometry.neutral_mtu_length[:, None]
+    arms = []
+    for joint, theta in (("hip", problem.hip), ("knee", problem.knee)):
+        r, s, k, idx = problem.constants["joints"][joint]
+        b0 = np.take(beta, np.where(idx < 0, 0, idx), axis=-1)[..., :, None]  # (P, M, 1); dummy where not crossed
+        bt = b0 + k[:, None] * theta[..., None, :]
+        r, s, k = r[:, None], s[:, None], k[:, None]
+        length = length - s * k * r * (np.cos(b0) - np.cos(bt))
+        arms.append(s * r * np.sin(bt))
+    return length, arms[0], arms[1]
 
 
 def box_scales(uu: np.ndarray, ww: np.ndarray, uw: np.ndarray, ur: np.ndarray, wr: np.ndarray, rr: float,

@@ -37,7 +37,7 @@ from ..errors import ExotendonError, ParameterError
 from ..anatomical_model import anatomical_model
 from ..geometry import HipGeometry, PathGeometry
 from .kernel import (FixedInputs, MuscleRows, box_scales, delayed_activation, differential_evolution, forward_fixed,
-                     objective_constants, pattern_search, rigid_forces, scaled_activation)
+                     lever_arm_paths, objective_constants, pattern_search, rigid_forces, scaled_activation)
 from .no_emg import has_emg, hybrid_test_activations, so_test_activations
 from .objective import W_EFFORT, W_EMG, W_KNEE, W_REG, regularization
 from .settings import (
@@ -382,10 +382,14 @@ def step_h_forces(problem: Problem, x: np.ndarray, rows: MuscleRows | None = Non
         a = step_h_activation(problem, u["delay"], u["gain"], u["offset"], u["shape"])
         return {**forward_fixed(problem, u, a), "activation": a, "unknowns": u}
     geom = problem.geometry
-    lmt = geometry_module.mtu_length(problem.hip, problem.knee, geom, beta=u["beta0"])
-    arms = geometry_module.moment_arms(problem.hip, problem.knee, geom, beta=u["beta0"])
+    if problem.n_beta and np.all(np.isfinite(u["beta0"])):  # lengths and arms in one pass, the same bits
+        lmt, hip_arm, knee_arm = lever_arm_paths(problem, u["beta0"])
+    else:  # a path geometry (pennation not "none"), or the geometry's error for a non-finite β
+        lmt = geometry_module.mtu_length(problem.hip, problem.knee, geom, beta=u["beta0"])
+        arms = geometry_module.moment_arms(problem.hip, problem.knee, geom, beta=u["beta0"])
+        hip_arm, knee_arm = arms.hip, arms.knee
     # dL_MT/dt = −Σ_j arm_ij θ̇_j (what geometry.mtu_velocity computes; arms reused)
-    vmt = -(arms.knee * problem.knee_velocity + arms.hip * problem.hip_velocity)
+    vmt = -(knee_arm * problem.knee_velocity + hip_arm * problem.hip_velocity)
     arrays = problem.arrays_h
     if problem.n_subject_factors:
         arrays = dataclasses.replace(
@@ -403,7 +407,7 @@ def step_h_forces(problem: Problem, x: np.ndarray, rows: MuscleRows | None = Non
     else:
         force = rel * _muscle.rigid_force_coefficients(
             lmt, vmt, arrays, curves=problem.curves, pennation=problem.settings.pennation).force(a)
-    return {"force": force, "activation": a, "hip_arm": arms.hip, "knee_arm": arms.knee,
+    return {"force": force, "activation": a, "hip_arm": hip_arm, "knee_arm": knee_arm,
             "mtu_length": lmt, "mtu_velocity": vmt, "fiber_stretch": stretch, "unknowns": u}
 
 
