@@ -13,10 +13,12 @@ from exotendon import calibration as C
 from exotendon.activation import test_activations
 from exotendon.calibration import no_emg
 from exotendon.calibration import problem as CP
+from exotendon.calibration.api import resolved_inputs
 from exotendon.config import settings_from_tables
 from exotendon.curves import get_curve_set
 from exotendon.errors import ConfigError
 from exotendon.gait import load_gait
+from tests.session_cache import cached_calibration, fingerprint
 
 QUICK = C.CalibrationSettings(popsize=6, maxiter=10)
 HYBRID = dataclasses.replace(QUICK, unmeasured_curves="static_optimization")
@@ -27,15 +29,21 @@ def gait():
     return load_gait()
 
 
-def test_default_is_the_pattern_and_the_calibration_is_unchanged(gait):
+def test_default_is_the_pattern_and_the_calibration_is_unchanged(gait, session_cache):
     assert C.CalibrationSettings().unmeasured_curves == "pattern"
     assert "unmeasured_curves" not in C.CalibrationSettings().to_dict()  # default files keep their layout
     p = CP.Problem.build(gait, QUICK)
     direct = test_activations(gait, emg_map=dict(QUICK.emg_map), muscles=p.muscles_h.names)
     np.testing.assert_array_equal(p.test_activation.values, direct.values)  # the path before the option
     assert p.test_activation.attrs["source"] == direct.attrs["source"]
-    implicit = C.calibrate(gait, QUICK)
-    explicit = C.calibrate(gait, dataclasses.replace(QUICK, unmeasured_curves="pattern"))
+    # the explicit default is the same calibration: the same resolved inputs bit for bit (so one
+    # computation through the session cache, tests/session_cache.py; calibrate is deterministic
+    # for its inputs, test_calibration.py::test_same_seed_gives_identical_parameters)
+    explicit_settings = dataclasses.replace(QUICK, unmeasured_curves="pattern")
+    assert explicit_settings == QUICK
+    assert fingerprint(resolved_inputs(gait, explicit_settings)) == fingerprint(resolved_inputs(gait, QUICK))
+    implicit = cached_calibration(session_cache, C.api.calibrate, gait, QUICK)
+    explicit = cached_calibration(session_cache, C.api.calibrate, gait, explicit_settings)
     assert explicit.step_h == implicit.step_h and explicit.metrics == implicit.metrics
     assert explicit.timeseries.equals(implicit.timeseries)  # bit-identical arrays
     assert implicit.timeseries.attrs["unmeasured_curves"] == "pattern"
