@@ -178,13 +178,16 @@ def test_precomputed_inputs_give_the_generic_forward_model(gait, test_curves):
         np.testing.assert_allclose(a[key], b[key], rtol=1e-12, atol=1e-15)
 
 
-def test_muscle_rows_give_the_bits_of_the_whole_population(gait):
-    # kernel.MuscleRows (the pattern search's trials: only the rows of the muscles whose unknowns
+@pytest.mark.parametrize("anatomy", ["subject", "paper"])
+def test_muscle_rows_give_the_bits_of_the_whole_population(gait, anatomy):
+    # rows.MuscleRows (the pattern search's trials: only the rows of the muscles whose unknowns
     # moved are computed, the others copied from the reference point) gives the same numbers
-    # bit for bit as the forward model of the whole population, and so the same objective
-    from exotendon.calibration.kernel import MuscleRows
+    # bit for bit as the forward model of the whole population, and so the same objective: on
+    # the subject's fixed inputs and on the paper's lever-arm geometry (β⁰ and EMG delays fitted)
+    from exotendon.calibration.rows import MuscleRows
 
-    problem = CP.Problem.build(gait, C.CalibrationSettings())
+    problem = CP.Problem.build(gait, C.CalibrationSettings().replace(anatomy=anatomy))
+    assert (problem.fixed is None) == (anatomy == "paper")
     rows = MuscleRows.of(problem, CP.unpack)
     keep = [i for i in range(problem.bounds.shape[0]) if i not in problem.scale_rows]
     box = problem.bounds[keep]
@@ -201,7 +204,9 @@ def test_muscle_rows_give_the_bits_of_the_whole_population(gait):
     changed = rows.changed(x)
     assert not changed[-1].any() and changed[-2].all() and np.all(changed[:-2].sum(axis=1) == 1)  # one muscle each
     fast, whole = CP.step_h_forces(problem, x, rows), CP.step_h_forces(problem, x)
-    for key in ("force", "activation", "fiber_stretch"):
+    keys = ("force", "activation", "fiber_stretch") + (("hip_arm", "knee_arm", "mtu_length", "mtu_velocity")
+                                                       if anatomy == "paper" else ())
+    for key in keys:
         np.testing.assert_array_equal(fast[key], whole[key], err_msg=key)
         assert fast[key].strides == whole[key].strides, key  # the layout the objective's sums run over
     a, b = CP.optimal_scales(problem, trial, rows), CP.optimal_scales(problem, trial)

@@ -22,8 +22,7 @@ Examples
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, replace
-from types import SimpleNamespace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -33,7 +32,7 @@ from .._curve_blocks import curve_blocks
 from ..muscle import MIN_FIBER_PROJECTION
 from .objective import EmgReference, KneeBand
 
-__all__ = ["FixedInputs", "forward_fixed", "MuscleRows", "objective_constants", "rigid_forces", "delayed_activation",
+__all__ = ["FixedInputs", "forward_fixed", "objective_constants", "rigid_forces", "delayed_activation",
            "scaled_activation", "box_scales", "lever_arm_paths", "differential_evolution", "pattern_search", "PATTERN_SWEEPS", "PATTERN_STEP",
            "PATTERN_MIN_STEP", "PATTERN_OFFSETS"]
 
@@ -159,94 +158,6 @@ def forward_fixed(problem: Any, u: dict[str, np.ndarray], activation: np.ndarray
     force *= (u["scale"] / problem.base_scale * f.fmax[:, 0])[..., None]
     return {"force": force, "fiber_stretch": stretch, "hip_arm": f.hip_arm, "knee_arm": f.knee_arm,
             "mtu_length": f.mtu_length, "mtu_velocity": f.mtu_velocity}
-
-
-#: The per-muscle unknowns of :func:`exotendon.calibration.problem.unpack` that a muscle's row
-#: of the fixed-input forward model reads (each (P, M)).
-ROW_UNKNOWNS = ("scale", "delay", "gain", "offset", "shape", "strength", "l0_factor", "slack_factor")
-
-
-class MuscleRows:
-    """The fixed-input forward rows of one reference member, for a population near it.
-
-    With the fixed inputs (a path geometry, pennation "none", the EMG test curves) muscle i's
-    force, activation and fiber stretch depend only on the unknowns of muscle i (its delay,
-    gain, baseline, shape factor, strength, l0 and L_s factors; the force scale m or n) and
-    every operation is elementwise or along that muscle's own row.  A pattern-search trial
-    moves one unknown: only one muscle's row changes.  :meth:`forward` computes the rows whose
-    unknowns differ from the reference (:meth:`set`) and copies the others: the same numbers,
-    bit for bit, as :func:`forward_fixed` on the whole population (a row does not depend on
-    the others; tests/unit/test_calibration.py).
-
-    Parameters
-    ----------
-    depends : ndarray of bool, shape (S, M)
-        Whether unknown s (of the full vector) enters the row of muscle m.
-    """
-
-    def __init__(self, depends: np.ndarray) -> None:
-        self.depends = np.asarray(depends, dtype=bool)
-        self.x: np.ndarray | None = None
-        self._subsets: dict[bytes, Any] = {}  # muscle indices -> their rows of the fixed inputs
-
-    @classmethod
-    def of(cls, problem: Any, unpack: Any) -> "MuscleRows | None":
-        """The rows of ``problem`` (fixed inputs, pennation "none", the EMG test curves), else
-        None; which unknown enters which muscle's row is read off ``unpack`` (problem.unpack)."""
-        if problem.fixed is None or problem.settings.pennation != "none" or problem.settings.test_curves != "emg":
-            return None
-        s, m = problem.bounds.shape[0], problem.flexor.size
-        x = np.repeat(problem.bounds.mean(axis=1)[:, None], s + 1, axis=1)
-        x[np.arange(s), np.arange(1, s + 1)] += 0.25 * np.diff(problem.bounds, axis=1)[:, 0]  # column s + 1 moves s
-        u = unpack(problem, x)
-        if any(np.shape(u[k]) != (s + 1, m) for k in ROW_UNKNOWNS):
-            return None
-        return cls(np.any([u[k][1:] != u[k][:1] for k in ROW_UNKNOWNS], axis=0))
-
-    def set(self, problem: Any, x: np.ndarray, u: dict[str, np.ndarray], fwd: dict[str, np.ndarray]) -> None:
-        """Make the member ``x`` (S,) the reference: ``u`` its unpacked unknowns, ``fwd`` its
-        forward model (P = 1)."""
-        self.x = np.array(x, dtype=float)
-        self.rows = {k: np.array(fwd[k][0]) for k in ("force", "fiber_stretch")}
-        self.rows["envelope"] = delayed_activation(problem.fixed, problem.emg.shape[-1], u["delay"], u["shape"])[0]
-
-    def _subset(self, problem: Any, i: np.ndarray) -> SimpleNamespace:
-        """The forward model's inputs of the muscles ``i`` (one per changed pair), cached: the
-        trials of every sweep change the same pattern of muscles."""
-        key = i.tobytes()
-        if key not in self._subsets:
-            f = problem.fixed
-            sub = replace(f, **{k: getattr(f, k)[i] for k in ("mtu_length", "mtu_velocity", "shortening_velocity",
-                                                              "hip_arm", "knee_arm", "spectrum", "fmax", "l0", "ls",
-                                                              "vmax", "cos_alpha0")})
-            self._subsets[key] = SimpleNamespace(fixed=sub, curves=problem.curves, base_scale=problem.base_scale[i])
-        return self._subsets[key]
-
-    def changed(self, x: np.ndarray) -> np.ndarray:
-        """(P, M): whether member p's row of muscle m differs from the reference's inputs."""
-        differs = np.asarray(x, dtype=float) != self.x[:, None]  # (S, P); NaN differs
-        return (differs[:, :, None] & self.depends[:, None, :]).any(axis=0)
-
-    def forward(self, problem: Any, x: np.ndarray, u: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """``force``, ``activation``, ``fiber_stretch`` of the population ``x`` (S, P), ``u``
-        its unpacked unknowns: the changed rows computed, the others the reference's (and the
-        fixed ``hip_arm``, ``knee_arm``, ``mtu_length``, ``mtu_velocity``).  The activation is
-        ``o + (1 − o) g e`` on the whole population, as step_h_activation computes it (the
-        same array layout, on which the objective's sums depend)."""
-        p = u["gain"].shape[0]
-        out = {k: np.array(np.broadcast_to(v, (p,) + v.shape), order="C") for k, v in self.rows.items()}
-        j, i = np.nonzero(self.changed(x))
-        f = problem.fixed
-        if j.size:  # the changed (member, muscle) pairs as the muscles of one member
-            sub = self._subset(problem, i)
-            pu = {k: u[k][j, i][None] for k in ROW_UNKNOWNS}
-            e = delayed_activation(sub.fixed, problem.emg.shape[-1], pu["delay"], pu["shape"])
-            out["envelope"][j, i] = e[0]
-            rows = forward_fixed(sub, pu, scaled_activation(pu["offset"], pu["gain"], e))
-            out["force"][j, i], out["fiber_stretch"][j, i] = rows["force"][0], rows["fiber_stretch"][0]
-        activation = scaled_activation(u["offset"], u["gain"], out.pop("envelope"))
-        return {**out, "activation": activation, "hip_arm": f.hip_arm, "knee_arm": f.knee_arm,
-                "mtu_length": f.mtu_length, "mtu_velocity": f.mtu_velocity}
 
 
 def objective_constants(problem: Any) -> dict[str, Any]:
@@ -477,7 +388,7 @@ def pattern_search(objective, z: np.ndarray, bounds: np.ndarray, sweeps: int = P
 
     If ``objective`` has an attribute ``reference``, ``objective.reference(z)`` is called with
     the current point before each sweep's trials are evaluated (it only observes: see
-    :class:`MuscleRows`).
+    :class:`exotendon.calibration.rows.MuscleRows`).
 
     Returns
     -------

@@ -36,8 +36,9 @@ from ..emg import (EMD_DEFAULT, EMD_MAX, EMD_MIN, SHAPE_FACTOR_MAX, SHAPE_FACTOR
 from ..errors import ExotendonError, ParameterError
 from ..anatomical_model import anatomical_model
 from ..geometry import HipGeometry, PathGeometry
-from .kernel import (FixedInputs, MuscleRows, box_scales, delayed_activation, differential_evolution, forward_fixed,
+from .kernel import (FixedInputs, box_scales, delayed_activation, differential_evolution, forward_fixed,
                      lever_arm_paths, objective_constants, pattern_search, rigid_forces, scaled_activation)
+from .rows import MuscleRows
 from .no_emg import has_emg, hybrid_test_activations, so_test_activations
 from .objective import W_EFFORT, W_EMG, W_KNEE, W_REG, regularization
 from .settings import (
@@ -376,9 +377,9 @@ def step_h_forces(problem: Problem, x: np.ndarray, rows: MuscleRows | None = Non
     (:func:`optimal_scales`); :func:`step_h_forward` derives the moments from it.
     """
     u = unpack(problem, x)
+    if rows is not None and rows.x is not None:  # the rows that differ from the reference (rows.py)
+        return {**rows.forward(problem, np.asarray(x, dtype=float), u), "unknowns": u}
     if problem.fixed is not None and problem.settings.pennation == "none":  # precomputed (kernel.py)
-        if rows is not None and rows.x is not None:  # the rows that differ from the reference
-            return {**rows.forward(problem, np.asarray(x, dtype=float), u), "unknowns": u}
         a = step_h_activation(problem, u["delay"], u["gain"], u["offset"], u["shape"])
         return {**forward_fixed(problem, u, a), "activation": a, "unknowns": u}
     geom = problem.geometry
