@@ -528,11 +528,16 @@ def test_settings_flat_view_options_and_old_files():
 
 
 # ---- test curves from exotendon.emg (issue 11 item 1) ---------------------------------------
-def test_emg_test_curves_have_a_bounded_delay_per_muscle_and_round_trip(tmp_path, gait):
+def test_emg_test_curves_have_a_bounded_delay_per_muscle_and_round_trip(tmp_path, gait, session_cache, subject_cal):
     from exotendon.emg import EMD_MAX, EMD_MIN
 
-    s = C.CalibrationSettings(popsize=6, maxiter=15, test_curves="emg")
-    cal = C.calibrate(gait, s)
+    # test_curves="emg" named explicitly: the inputs subject_cal's "auto" resolves to on this
+    # cycle (with EMG), so the session's subject_cal calibration (was popsize 6, maxiter 15, seed 0:
+    # nothing here depends on the optimizer's budget or seed)
+    s = QUICK.replace(test_curves="emg", seed=3)
+    assert C.api.resolved_inputs(gait, s) == C.api.resolved_inputs(gait, subject_cal.settings)
+    cal = cached_calibration(session_cache, C.api.calibrate, gait, s)
+    assert cal.settings.test_curves == "emg"
     p = CP.Problem.build(gait, cal.settings)
     assert p.n_delays == 4 and p.n_subject_factors == 12
     assert len(cal.step_h.delays) == 4
