@@ -159,19 +159,27 @@ class EmgReference:
         r = r - r.mean(axis=-1, keepdims=True)
         return cls(centered=r, power=(r * r).sum(axis=-1), weights=w, total=w.sum())
 
-    def disagreement(self, activation: np.ndarray) -> np.ndarray:
+    def disagreement(self, activation: np.ndarray, r2: np.ndarray | None = None) -> np.ndarray:
         """:func:`emg_disagreement` of ``activation`` (P, M, N), (P,): the same operations in
-        the same order, the reference's computed once."""
-        w = self.weights
+        the same order, the reference's computed once. ``r2`` (P, M): the rows' :meth:`r2` if
+        already known (the polish's unchanged rows, calibration/rows.py)."""
         if not self.total > 0:
             return np.zeros(np.shape(activation)[0])
+        r2 = self.r2(activation) if r2 is None else r2
+        return ((1.0 - r2) * self.weights).sum(axis=-1) / self.total
+
+    def r2(self, activation: np.ndarray, muscles: np.ndarray | None = None) -> np.ndarray:
+        """Pearson r² of every row of ``activation`` (..., M, N) with its muscle's reference, (..., M)
+        (row by row: a row's r² does not depend on the others); ``muscles`` (T,): the muscles of
+        the rows of an activation (..., T, N) (default all, in order)."""
+        centered, power = (self.centered, self.power) if muscles is None else (self.centered[muscles],
+                                                                             self.power[muscles])
         a = np.asarray(activation, dtype=float)
         a = a - a.mean(axis=-1, keepdims=True)
-        num = (a * self.centered).sum(axis=-1)
-        den = np.sqrt((a * a).sum(axis=-1) * self.power)
+        num = (a * centered).sum(axis=-1)
+        den = np.sqrt((a * a).sum(axis=-1) * power)
         with np.errstate(divide="ignore", invalid="ignore"):
-            r2 = np.where(den > 0, (num / np.where(den > 0, den, 1.0)) ** 2, 0.0)
-        return ((1.0 - r2) * w).sum(axis=-1) / self.total
+            return np.where(den > 0, (num / np.where(den > 0, den, 1.0)) ** 2, 0.0)
 
 
 def regularization(*factors: np.ndarray) -> np.ndarray:

@@ -530,7 +530,7 @@ def extra_terms(problem: Problem, fwd: dict, m: np.ndarray, n: np.ndarray) -> di
         knee = (knee * sel[..., None]).sum(axis=1)
         out["knee"] = c["knee"].error(knee / problem.settings.model_mass)  # objective.knee_share_error
     a = fwd["activation"]
-    out["emg"] = c["emg"].disagreement(a)  # objective.emg_disagreement
+    out["emg"] = c["emg"].disagreement(a, fwd.get("emg_r2"))  # objective.emg_disagreement
     if problem.n_subject_factors:
         out["regularization"] = regularization(u["strength"], u["l0_factor"], u["slack_factor"])
     # effort: F_max and the EMG gain trade off (force ∝ scale · g), a valley the hip moment

@@ -107,6 +107,8 @@ class MuscleRows:
             self.rows["envelope"] = self._envelope(problem, self.spectrum, u["delay"], u["shape"])[0]
         else:
             self.rows["envelope"] = delayed_activation(problem.fixed, problem.emg.shape[-1], u["delay"], u["shape"])[0]
+        emg = problem.constants["emg"]
+        self.emg_r2 = emg.r2(fwd["activation"])[0] if emg is not None and emg.total > 0 else None  # (M,)
 
     @staticmethod
     def _envelope(problem: Any, spectrum: np.ndarray, delay: np.ndarray, shape: np.ndarray) -> np.ndarray:
@@ -173,6 +175,10 @@ class MuscleRows:
                 if k != "envelope":
                     out[k][j, i] = rows[k][0]
         activation = scaled_activation(u["offset"], u["gain"], out.pop("envelope"))
+        if self.emg_r2 is not None:  # the EMG term's r² of the changed rows; the others the reference's
+            out["emg_r2"] = np.array(np.broadcast_to(self.emg_r2, (p,) + self.emg_r2.shape))
+            if j.size:
+                out["emg_r2"][j, i] = problem.constants["emg"].r2(activation[j, i][None], i)[0]
         if problem.fixed is None:
             return {**out, "activation": activation}
         f = problem.fixed
