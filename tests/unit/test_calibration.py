@@ -178,13 +178,16 @@ def test_precomputed_inputs_give_the_generic_forward_model(gait, test_curves):
         np.testing.assert_allclose(a[key], b[key], rtol=1e-12, atol=1e-15)
 
 
-def test_muscle_rows_give_the_bits_of_the_whole_population(gait):
-    # kernel.MuscleRows (the pattern search's trials: only the rows of the muscles whose unknowns
+@pytest.mark.parametrize("anatomy", ["subject", "paper"])
+def test_muscle_rows_give_the_bits_of_the_whole_population(gait, anatomy):
+    # rows.MuscleRows (the pattern search's trials: only the rows of the muscles whose unknowns
     # moved are computed, the others copied from the reference point) gives the same numbers
-    # bit for bit as the forward model of the whole population, and so the same objective
-    from exotendon.calibration.kernel import MuscleRows
+    # bit for bit as the forward model of the whole population, and so the same objective: on
+    # the subject's fixed inputs and on the paper's lever-arm geometry (β⁰ and EMG delays fitted)
+    from exotendon.calibration.rows import MuscleRows
 
-    problem = CP.Problem.build(gait, C.CalibrationSettings())
+    problem = CP.Problem.build(gait, C.CalibrationSettings().replace(anatomy=anatomy))
+    assert (problem.fixed is None) == (anatomy == "paper")
     rows = MuscleRows.of(problem, CP.unpack)
     keep = [i for i in range(problem.bounds.shape[0]) if i not in problem.scale_rows]
     box = problem.bounds[keep]
@@ -201,7 +204,9 @@ def test_muscle_rows_give_the_bits_of_the_whole_population(gait):
     changed = rows.changed(x)
     assert not changed[-1].any() and changed[-2].all() and np.all(changed[:-2].sum(axis=1) == 1)  # one muscle each
     fast, whole = CP.step_h_forces(problem, x, rows), CP.step_h_forces(problem, x)
-    for key in ("force", "activation", "fiber_stretch"):
+    keys = ("force", "activation", "fiber_stretch") + (("hip_arm", "knee_arm", "mtu_length", "mtu_velocity")
+                                                       if anatomy == "paper" else ())
+    for key in keys:
         np.testing.assert_array_equal(fast[key], whole[key], err_msg=key)
         assert fast[key].strides == whole[key].strides, key  # the layout the objective's sums run over
     a, b = CP.optimal_scales(problem, trial, rows), CP.optimal_scales(problem, trial)
@@ -523,11 +528,16 @@ def test_settings_flat_view_options_and_old_files():
 
 
 # ---- test curves from exotendon.emg (issue 11 item 1) ---------------------------------------
-def test_emg_test_curves_have_a_bounded_delay_per_muscle_and_round_trip(tmp_path, gait):
+def test_emg_test_curves_have_a_bounded_delay_per_muscle_and_round_trip(tmp_path, gait, session_cache, subject_cal):
     from exotendon.emg import EMD_MAX, EMD_MIN
 
-    s = C.CalibrationSettings(popsize=6, maxiter=15, test_curves="emg")
-    cal = C.calibrate(gait, s)
+    # test_curves="emg" named explicitly: the inputs subject_cal's "auto" resolves to on this
+    # cycle (with EMG), so the session's subject_cal calibration (was popsize 6, maxiter 15, seed 0:
+    # nothing here depends on the optimizer's budget or seed)
+    s = QUICK.replace(test_curves="emg", seed=3)
+    assert C.api.resolved_inputs(gait, s) == C.api.resolved_inputs(gait, subject_cal.settings)
+    cal = cached_calibration(session_cache, C.api.calibrate, gait, s)
+    assert cal.settings.test_curves == "emg"
     p = CP.Problem.build(gait, cal.settings)
     assert p.n_delays == 4 and p.n_subject_factors == 12
     assert len(cal.step_h.delays) == 4
@@ -696,3 +706,28 @@ def test_shape_factor_map_same_bits_as_the_expression(shapes):
         want = np.where(small, u, np.expm1(safe * u) / np.expm1(safe))
         got = shape_factor_map(u, a_)
         assert np.shape(got) == np.shape(want) and np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("anatomy", ["paper", "five"])
+def test_lever_arm_paths_give_the_bits_of_the_geometry(gait, anatomy):
+    # kernel.lever_arm_paths (the lever-arm calibrations' MTU lengths and moment arms in one pass,
+    # β(t) once per joint) is geometry.mtu_length and geometry.moment_arms, bit for bit
+    from exotendon import parameters as P
+    from exotendon.calibration.kernel import lever_arm_paths
+
+    muscles = geometry = None
+    if anatomy == "five":  # a fifth, uniarticular muscle from a table (tests/unit/test_muscle_set.py)
+        from tests.unit.test_muscle_set import FIFTH, builtin_text
+
+        table = P.read_muscle_table(builtin_text() + FIFTH)
+        muscles, geometry = P.muscle_set(table), G.geometry_from_table(table)
+    settings = C.CalibrationSettings(variant="paper", emg_map={"tensor_fasciae_latae": "rectus_femoris"} if muscles else {})
+    problem = CP.Problem.build(gait, settings, muscles_h=muscles, geometry=geometry)
+    box = problem.bounds[:problem.n_beta]
+    beta = (box[:, :1] + np.random.default_rng(8).random((problem.n_beta, 37)) * (box[:, 1:] - box[:, :1])).T
+    for b in (beta, beta[:1], np.ascontiguousarray(beta)):
+        lmt, hip, knee = lever_arm_paths(problem, b)
+        arms = G.moment_arms(problem.hip, problem.knee, problem.geometry, beta=b)
+        np.testing.assert_array_equal(lmt, G.mtu_length(problem.hip, problem.knee, problem.geometry, beta=b))
+        np.testing.assert_array_equal(hip, arms.hip)
+        np.testing.assert_array_equal(knee, arms.knee)

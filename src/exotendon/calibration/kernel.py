@@ -22,8 +22,7 @@ Examples
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, replace
-from types import SimpleNamespace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -31,9 +30,10 @@ import numpy as np
 from .. import geometry as geometry_module
 from .._curve_blocks import curve_blocks
 from ..muscle import MIN_FIBER_PROJECTION
-from .objective import EmgReference
+from .objective import EmgReference, KneeBand
 
-__all__ = ["FixedInputs", "forward_fixed", "MuscleRows", "objective_constants", "rigid_forces", "delayed_activation", "differential_evolution", "pattern_search", "PATTERN_SWEEPS", "PATTERN_STEP",
+__all__ = ["FixedInputs", "forward_fixed", "objective_constants", "rigid_forces", "delayed_activation",
+           "scaled_activation", "box_scales", "lever_arm_paths", "differential_evolution", "pattern_search", "PATTERN_SWEEPS", "PATTERN_STEP",
            "PATTERN_MIN_STEP", "PATTERN_OFFSETS"]
 
 
@@ -43,6 +43,7 @@ class FixedInputs:
 
     mtu_length: np.ndarray  # m
     mtu_velocity: np.ndarray  # m/s
+    shortening_velocity: np.ndarray  # −mtu_velocity [m/s] (f_V reads −v / (v_max l0) = shortening / (v_max l0))
     hip_arm: np.ndarray  # m
     knee_arm: np.ndarray  # m
     spectrum: np.ndarray | None  # (M, K) rfft of the EMG activation (test_curves = "emg")
@@ -72,7 +73,7 @@ class FixedInputs:
         n = emg.shape[-1]
         col = lambda a: np.asarray(a, dtype=float)[:, None]  # noqa: E731
         return cls(
-            mtu_length=lmt, mtu_velocity=vmt, hip_arm=hip_arm, knee_arm=knee_arm,
+            mtu_length=lmt, mtu_velocity=vmt, shortening_velocity=-vmt, hip_arm=hip_arm, knee_arm=knee_arm,
             spectrum=np.fft.rfft(emg, axis=-1) if spectral else None,
             angular=2.0 * np.pi * np.arange(n // 2 + 1) / float(stride_time),
             fmax=col(arrays.max_isometric_force), l0=col(arrays.optimal_fiber_length),
@@ -110,6 +111,15 @@ def delayed_activation(fixed: FixedInputs, n: int, delay: np.ndarray, shape: np.
     return out
 
 
+def scaled_activation(offset: np.ndarray, gain: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """``o + (1 − o) g e`` (P, M, N) from ``offset``, ``gain`` (P, M) and ``e`` (P, M, N), in
+    ``e``'s buffer (overwritten): the operations of the expression in its order, ``((1 − o) g) e``
+    then the sum with ``o`` (addition commutes exactly), the same bits without two temporaries."""
+    o = offset[..., None]
+    np.multiply((1.0 - o) * gain[..., None], e, out=e)
+    return np.add(o, e, out=e)
+
+
 @functools.lru_cache(maxsize=8)
 def _blocks(curves):
     """The in-place evaluators of a curve set (one per set)."""
@@ -134,8 +144,8 @@ def forward_fixed(problem: Any, u: dict[str, np.ndarray], activation: np.ndarray
     stretch = slack.max(axis=-1) / (l0 * f.cos_alpha0)[..., 0]  # (P, M) [l0] (monotone scaling)
     l_norm = np.maximum(slack, MIN_FIBER_PROJECTION * l0, out=slack)
     l_norm /= l0
-    v_norm = np.divide(f.mtu_velocity, f.vmax * l0, order="C")
-    np.negative(v_norm, out=v_norm)
+    # −(v / (v_max l0)) as (−v) / (v_max l0): IEEE division is sign-symmetric, the same bits
+    v_norm = np.divide(f.shortening_velocity, f.vmax * l0, order="C")
     # the curves in place (exotendon._curve_blocks: the same bits as the curve set's functions)
     blocks, flat = _blocks(curves), l_norm.reshape(-1)
     force, other = np.empty(l_norm.shape), np.empty(l_norm.shape)
@@ -150,98 +160,81 @@ def forward_fixed(problem: Any, u: dict[str, np.ndarray], activation: np.ndarray
             "mtu_length": f.mtu_length, "mtu_velocity": f.mtu_velocity}
 
 
-#: The per-muscle unknowns of :func:`exotendon.calibration.problem.unpack` that a muscle's row
-#: of the fixed-input forward model reads (each (P, M)).
-ROW_UNKNOWNS = ("scale", "delay", "gain", "offset", "shape", "strength", "l0_factor", "slack_factor")
-
-
-class MuscleRows:
-    """The fixed-input forward rows of one reference member, for a population near it.
-
-    With the fixed inputs (a path geometry, pennation "none", the EMG test curves) muscle i's
-    force, activation and fiber stretch depend only on the unknowns of muscle i (its delay,
-    gain, baseline, shape factor, strength, l0 and L_s factors; the force scale m or n) and
-    every operation is elementwise or along that muscle's own row.  A pattern-search trial
-    moves one unknown: only one muscle's row changes.  :meth:`forward` computes the rows whose
-    unknowns differ from the reference (:meth:`set`) and copies the others: the same numbers,
-    bit for bit, as :func:`forward_fixed` on the whole population (a row does not depend on
-    the others; tests/unit/test_calibration.py).
-
-    Parameters
-    ----------
-    depends : ndarray of bool, shape (S, M)
-        Whether unknown s (of the full vector) enters the row of muscle m.
-    """
-
-    def __init__(self, depends: np.ndarray) -> None:
-        self.depends = np.asarray(depends, dtype=bool)
-        self.x: np.ndarray | None = None
-
-    @classmethod
-    def of(cls, problem: Any, unpack: Any) -> "MuscleRows | None":
-        """The rows of ``problem`` (fixed inputs, pennation "none", the EMG test curves), else
-        None; which unknown enters which muscle's row is read off ``unpack`` (problem.unpack)."""
-        if problem.fixed is None or problem.settings.pennation != "none" or problem.settings.test_curves != "emg":
-            return None
-        s, m = problem.bounds.shape[0], problem.flexor.size
-        x = np.repeat(problem.bounds.mean(axis=1)[:, None], s + 1, axis=1)
-        x[np.arange(s), np.arange(1, s + 1)] += 0.25 * np.diff(problem.bounds, axis=1)[:, 0]  # column s + 1 moves s
-        u = unpack(problem, x)
-        if any(np.shape(u[k]) != (s + 1, m) for k in ROW_UNKNOWNS):
-            return None
-        return cls(np.any([u[k][1:] != u[k][:1] for k in ROW_UNKNOWNS], axis=0))
-
-    def set(self, problem: Any, x: np.ndarray, u: dict[str, np.ndarray], fwd: dict[str, np.ndarray]) -> None:
-        """Make the member ``x`` (S,) the reference: ``u`` its unpacked unknowns, ``fwd`` its
-        forward model (P = 1)."""
-        self.x = np.array(x, dtype=float)
-        self.rows = {k: np.array(fwd[k][0]) for k in ("force", "fiber_stretch")}
-        self.rows["envelope"] = delayed_activation(problem.fixed, problem.emg.shape[-1], u["delay"], u["shape"])[0]
-
-    def changed(self, x: np.ndarray) -> np.ndarray:
-        """(P, M): whether member p's row of muscle m differs from the reference's inputs."""
-        differs = np.asarray(x, dtype=float) != self.x[:, None]  # (S, P); NaN differs
-        return (differs[:, :, None] & self.depends[:, None, :]).any(axis=0)
-
-    def forward(self, problem: Any, x: np.ndarray, u: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """``force``, ``activation``, ``fiber_stretch`` of the population ``x`` (S, P), ``u``
-        its unpacked unknowns: the changed rows computed, the others the reference's (and the
-        fixed ``hip_arm``, ``knee_arm``, ``mtu_length``, ``mtu_velocity``).  The activation is
-        ``o + (1 − o) g e`` on the whole population, as step_h_activation computes it (the
-        same array layout, on which the objective's sums depend)."""
-        p = u["gain"].shape[0]
-        out = {k: np.array(np.broadcast_to(v, (p,) + v.shape), order="C") for k, v in self.rows.items()}
-        j, i = np.nonzero(self.changed(x))
-        f = problem.fixed
-        if j.size:  # the changed (member, muscle) pairs as the muscles of one member
-            sub = replace(f, **{k: getattr(f, k)[i] for k in ("mtu_length", "mtu_velocity", "hip_arm", "knee_arm",
-                                                              "spectrum", "fmax", "l0", "ls", "vmax", "cos_alpha0")})
-            pu = {k: u[k][j, i][None] for k in ROW_UNKNOWNS}
-            e = delayed_activation(sub, problem.emg.shape[-1], pu["delay"], pu["shape"])
-            a = pu["offset"][..., None] + (1.0 - pu["offset"][..., None]) * pu["gain"][..., None] * e
-            rows = forward_fixed(SimpleNamespace(fixed=sub, curves=problem.curves, base_scale=problem.base_scale[i]),
-                                 pu, a)
-            out["force"][j, i], out["envelope"][j, i] = rows["force"][0], e[0]
-            out["fiber_stretch"][j, i] = rows["fiber_stretch"][0]
-        e = out.pop("envelope")
-        activation = u["offset"][..., None] + (1.0 - u["offset"][..., None]) * u["gain"][..., None] * e
-        return {**out, "activation": activation, "hip_arm": f.hip_arm, "knee_arm": f.knee_arm,
-                "mtu_length": f.mtu_length, "mtu_velocity": f.mtu_velocity}
-
-
 def objective_constants(problem: Any) -> dict[str, Any]:
     """The unknown-independent arrays of the step-H objective (``Problem.constants``), each
     computed as :func:`~exotendon.calibration.problem.optimal_scales` and ``extra_terms``
     computed them per call: ``sides`` (2, M) the flexor / extensor rows, ``r`` (N,) the target
     minus the passive moment [N·m/kg] and ``rr`` its squared norm, ``per_force`` (M, N) the hip
     moment per unit force scale with the fixed inputs (else None), ``biarticular`` (M,) and
-    ``emg`` the :class:`~exotendon.calibration.objective.EmgReference` of the EMG term."""
+    ``emg`` the :class:`~exotendon.calibration.objective.EmgReference` of the EMG term, ``knee``
+    the :class:`~exotendon.calibration.objective.KneeBand` of the knee term (or None) and
+    ``knee_arm`` the biarticular rows of the fixed knee moment arms (else None), ``joints`` the
+    lever-arm geometry's ``joint_arrays`` of the hip and knee (else None)."""
     r = problem.target - problem.passive / problem.settings.model_mass
     per_force = (None if problem.fixed is None
                  else problem.fixed.hip_arm / problem.base_scale[:, None] / problem.settings.model_mass)
+    bi = np.asarray(problem.biarticular, dtype=bool)
     return {"sides": np.stack([problem.flexor, ~problem.flexor]).astype(float), "r": r, "rr": float(r @ r),
-            "per_force": per_force, "biarticular": np.asarray(problem.biarticular, dtype=bool),
-            "emg": None if problem.emg_weight is None else EmgReference.of(problem.emg_reference, problem.emg_weight)}
+            "per_force": per_force, "biarticular": bi,
+            "emg": None if problem.emg_weight is None else EmgReference.of(problem.emg_reference, problem.emg_weight),
+            "knee": None if problem.knee_target is None else KneeBand.of(problem.knee_target),
+            "knee_arm": None if problem.fixed is None else problem.fixed.knee_arm[bi],
+            "joints": {j: problem.geometry.joint_arrays(j) for j in ("hip", "knee")} if problem.n_beta else None}
+
+
+def lever_arm_paths(problem: Any, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """MTU lengths, hip and knee moment arms (P, M, N) [m] of the lever-arm geometry at β⁰ ``beta`` (P, B).
+
+    :func:`exotendon.geometry.mtu_length` and :func:`exotendon.geometry.moment_arms` in one
+    pass: β(t) = β⁰ + κ θ(t) of each joint computed once for both (and the joint arrays once
+    per problem, ``constants["joints"]``), every other operation theirs in their order, the
+    same bits (tests/unit/test_calibration.py).  ``beta`` must be finite (the caller checks).
+    """
+    length = problem.geometry.neutral_mtu_length[:, None]
+    arms = []
+    for joint, theta in (("hip", problem.hip), ("knee", problem.knee)):
+        r, s, k, idx = problem.constants["joints"][joint]
+        b0 = np.take(beta, np.where(idx < 0, 0, idx), axis=-1)[..., :, None]  # (P, M, 1); dummy where not crossed
+        bt = b0 + k[:, None] * theta[..., None, :]
+        r, s, k = r[:, None], s[:, None], k[:, None]
+        length = length - s * k * r * (np.cos(b0) - np.cos(bt))
+        arms.append(s * r * np.sin(bt))
+    return length, arms[0], arms[1]
+
+
+def box_scales(uu: np.ndarray, ww: np.ndarray, uw: np.ndarray, ur: np.ndarray, wr: np.ndarray, rr: float,
+               bounds: tuple[float, float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The five candidates of the box-constrained (m, n) of
+    :func:`~exotendon.calibration.problem.optimal_scales` and their squared errors, (5, P) each.
+
+    From the (P,) products of the flexor and extensor moments ``u``, ``w`` and the residual
+    target ``r`` (``uu`` = u·u, ``uw`` = u·w, ``ur`` = u·r, ...; ``rr`` = r·r): row 0 the
+    unconstrained solution clipped to the box, rows 1-2 m on its bounds with the best n, rows
+    3-4 n on its bounds with the best m.  One array operation per formula for all five.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> one = np.ones(1)
+    >>> cm, cn, sse = box_scales(one, one, 0 * one, one, 2 * one, 5.0, (0.5, 1.5))
+    >>> cm[:, 0].tolist(), cn[:, 0].tolist()
+    ([1.0, 0.5, 1.5, 1.0, 1.0], [1.5, 1.5, 1.5, 0.5, 1.5])
+    """
+    lo, hi = bounds
+    tiny = 1e-300
+    edges = np.array([[lo], [hi]])
+    p = np.shape(uu)[0]
+    cm, cn = np.empty((5, p)), np.empty((5, p))
+    det = uu * ww - uw * uw
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cm[0] = np.where(det > tiny, (ur * ww - wr * uw) / det, lo)
+        cn[0] = np.where(det > tiny, (wr * uu - ur * uw) / det, lo)
+        cm[1:3], cn[1:3] = edges, np.where(ww > tiny, (wr - edges * uw) / ww, lo)  # m on a bound, best n
+        cn[3:5], cm[3:5] = edges, np.where(uu > tiny, (ur - edges * uw) / uu, lo)  # n on a bound, best m
+    np.clip(cm, lo, hi, out=cm)
+    np.clip(cn, lo, hi, out=cn)
+    sse = cm**2 * uu + cn**2 * ww + 2 * cm * cn * uw - 2 * cm * ur - 2 * cn * wr + rr
+    return cm, cn, np.where(np.isfinite(sse), sse, np.inf)
 
 
 def rigid_forces(problem: Any, mtu_length: np.ndarray, mtu_velocity: np.ndarray, arrays: Any,
@@ -395,7 +388,7 @@ def pattern_search(objective, z: np.ndarray, bounds: np.ndarray, sweeps: int = P
 
     If ``objective`` has an attribute ``reference``, ``objective.reference(z)`` is called with
     the current point before each sweep's trials are evaluated (it only observes: see
-    :class:`MuscleRows`).
+    :class:`exotendon.calibration.rows.MuscleRows`).
 
     Returns
     -------

@@ -38,8 +38,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["W_KNEE", "W_EMG", "W_REG", "W_EFFORT", "knee_share_error", "emg_disagreement", "EmgReference",
-           "regularization"]
+__all__ = ["W_KNEE", "W_EMG", "W_REG", "W_EFFORT", "knee_share_error", "KneeBand", "emg_disagreement",
+           "EmgReference", "regularization"]
 
 #: Weight of the knee-share term (N·m/kg per N·m/kg: the same units as the hip RMSE). Our choice,
 #: not a literature value: at 1 the hamstrings' early-stance co-contraction (against the
@@ -77,11 +77,37 @@ def knee_share_error(biarticular: np.ndarray, measured: np.ndarray) -> np.ndarra
     -------
     ndarray, shape (P,)
     """
-    measured = np.asarray(measured, dtype=float)
-    lo, hi = np.minimum(measured, 0.0), np.maximum(measured, 0.0)
-    b = np.asarray(biarticular, dtype=float)
-    out = np.maximum(b - hi, 0.0) + np.maximum(lo - b, 0.0)
-    return np.sqrt(np.mean(out**2, axis=-1))
+    return KneeBand.of(measured).error(biarticular)
+
+
+@dataclass(frozen=True)
+class KneeBand:
+    """The measurement-only half of :func:`knee_share_error`, computed once per problem: the band
+    ``[min(measured, 0), max(measured, 0)]`` (N,) each.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> band = KneeBand.of(np.array([0.2, -0.3, 0.1]))
+    >>> round(float(band.error(np.array([[0.4, -0.3, -0.1]]))[0]), 4)
+    0.1291
+    """
+
+    lo: np.ndarray
+    hi: np.ndarray
+
+    @classmethod
+    def of(cls, measured: np.ndarray) -> "KneeBand":
+        """From the measured net knee moment (N,)."""
+        measured = np.asarray(measured, dtype=float)
+        return cls(lo=np.minimum(measured, 0.0), hi=np.maximum(measured, 0.0))
+
+    def error(self, biarticular: np.ndarray) -> np.ndarray:
+        """:func:`knee_share_error` of ``biarticular`` (P, N), (P,): the same operations in the
+        same order, the band computed once."""
+        b = np.asarray(biarticular, dtype=float)
+        out = np.maximum(b - self.hi, 0.0) + np.maximum(self.lo - b, 0.0)
+        return np.sqrt(np.mean(out**2, axis=-1))
 
 
 def emg_disagreement(activation: np.ndarray, reference: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -133,19 +159,27 @@ class EmgReference:
         r = r - r.mean(axis=-1, keepdims=True)
         return cls(centered=r, power=(r * r).sum(axis=-1), weights=w, total=w.sum())
 
-    def disagreement(self, activation: np.ndarray) -> np.ndarray:
+    def disagreement(self, activation: np.ndarray, r2: np.ndarray | None = None) -> np.ndarray:
         """:func:`emg_disagreement` of ``activation`` (P, M, N), (P,): the same operations in
-        the same order, the reference's computed once."""
-        w = self.weights
+        the same order, the reference's computed once. ``r2`` (P, M): the rows' :meth:`r2` if
+        already known (the polish's unchanged rows, calibration/rows.py)."""
         if not self.total > 0:
             return np.zeros(np.shape(activation)[0])
+        r2 = self.r2(activation) if r2 is None else r2
+        return ((1.0 - r2) * self.weights).sum(axis=-1) / self.total
+
+    def r2(self, activation: np.ndarray, muscles: np.ndarray | None = None) -> np.ndarray:
+        """Pearson r² of every row of ``activation`` (..., M, N) with its muscle's reference, (..., M)
+        (row by row: a row's r² does not depend on the others); ``muscles`` (T,): the muscles of
+        the rows of an activation (..., T, N) (default all, in order)."""
+        centered, power = (self.centered, self.power) if muscles is None else (self.centered[muscles],
+                                                                             self.power[muscles])
         a = np.asarray(activation, dtype=float)
         a = a - a.mean(axis=-1, keepdims=True)
-        num = (a * self.centered).sum(axis=-1)
-        den = np.sqrt((a * a).sum(axis=-1) * self.power)
+        num = (a * centered).sum(axis=-1)
+        den = np.sqrt((a * a).sum(axis=-1) * power)
         with np.errstate(divide="ignore", invalid="ignore"):
-            r2 = np.where(den > 0, (num / np.where(den > 0, den, 1.0)) ** 2, 0.0)
-        return ((1.0 - r2) * w).sum(axis=-1) / self.total
+            return np.where(den > 0, (num / np.where(den > 0, den, 1.0)) ** 2, 0.0)
 
 
 def regularization(*factors: np.ndarray) -> np.ndarray:
