@@ -6,7 +6,6 @@ import dataclasses
 
 import numpy as np
 import pytest
-import scipy.signal
 
 from exotendon.emg import (
     EMD_MAX,
@@ -103,6 +102,10 @@ def test_recursive_filter_unit_dc_gain_and_coefficient_constraint():
 
 
 def test_recursive_filter_is_the_periodic_solution_of_the_recursion():
+    # imported here, not at the top: scipy.signal imports scipy.stats (~0.7 CPU-s), which nothing
+    # else in the suite needs, and every xdist worker imports every test module when it collects
+    import scipy.signal
+
     e = normalize(remove_baseline(bumps()))
     u = recursive_filter(e, np.array([0.01, 0.02, 0.04, 0.08]), 0.05, 1.05)
     alpha, b1, b2 = recursive_coefficients(np.array([0.01, 0.02, 0.04, 0.08]), 0.05, 1.05 / N)
