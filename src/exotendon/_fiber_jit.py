@@ -199,7 +199,7 @@ class FiberPass:
 
     def __init__(self, lmt: np.ndarray, vmt: np.ndarray, arrays: Any, curves: Any, *, tendon: str,
                  pennation: str, stride_time: float) -> None:
-        f = lambda a: np.ascontiguousarray(np.asarray(a, dtype=float))  # noqa: E731
+        f = lambda a: np.require(a, dtype=float, requirements=("C", "W"))  # noqa: E731  (read-only too: one signature)
         self.lmt, self.vmt = f(lmt), f(vmt)
         m, n = self.lmt.shape
         self.fmax, self.l0, self.ls = f(arrays.max_isometric_force), f(arrays.optimal_fiber_length), f(

@@ -108,8 +108,13 @@ class StaticOptimizationResult:
 
 
 def _rows(*arrays):
-    """C-contiguous float64 copies-if-needed: the one signature the compiled solvers take."""
-    return tuple(np.ascontiguousarray(x, dtype=float) for x in arrays)
+    """Writable C-contiguous float64 arrays (copies where needed): the one signature the compiled
+    solvers take. Read-only inputs (a broadcast view reshaped without a copy, a frozen result) are
+    copied too, else each mix of read-only and writable arguments compiled :func:`_jit.qp_rows`
+    (and the :func:`_jit.qp_row` it calls, also called by the sweep's step with writable arrays)
+    once more: six versions in the test suite, 1.3 MB of machine code. The solvers never write
+    their inputs; a copy of an (S, M) array is negligible next to its QPs."""
+    return tuple(np.require(x, dtype=float, requirements=("C", "W")) for x in arrays)
 
 
 def _solve_one_equality(c, b, lo, hi):

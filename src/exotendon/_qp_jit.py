@@ -12,8 +12,9 @@ index (no array views in the per-row loop, whose reference counting cost more th
 arithmetic).
 
 The functions are compiled on first use and cached on disk (``cache=True``: the next process
-loads the machine code instead of compiling). Inputs are C-contiguous float64 arrays; the
-wrappers in :mod:`exotendon._qp` make them so, which keeps one compiled signature per function.
+loads the machine code instead of compiling). Inputs are writable C-contiguous float64 arrays
+(made so by :mod:`exotendon._qp`; the sweep's step passes its own): one signature per function.
+A module constant as an argument is ``Literal[int]``, one compile per value: pass ``np.int64(_C)``.
 """
 
 from __future__ import annotations
@@ -134,7 +135,7 @@ def solve_one_rows(c, b, lo, hi):
     w, _ = scratch(m)
     for r in range(s):
         _load(w, m, r, c, c, lo, hi)
-        lam[r], b_proj[r] = _one(w, m, _C, _LO, _HI, _A, b[r])
+        lam[r], b_proj[r] = _one(w, m, np.int64(_C), np.int64(_LO), np.int64(_HI), np.int64(_A), b[r])
         for i in range(m):
             a[r, i] = w[_A, i]
     return a, lam, b_proj
@@ -319,7 +320,7 @@ def _boundary(w, iw, m, b1, b2):
             w[_AL, i] = ux * w[_C, i] + uy * w[_D, i]
             w[_LS, i] = w[_LO, i] if iw[_PAR, i] == 1 else w[_A, i]
             w[_HS, i] = w[_HI, i] if iw[_PAR, i] == 1 else w[_A, i]
-        _one(w, m, _AL, _LS, _HS, _A, ux * b1 + uy * b2)
+        _one(w, m, np.int64(_AL), np.int64(_LS), np.int64(_HS), np.int64(_A), ux * b1 + uy * b2)
     eq_tol, box_tol = _tolerances(w, m, b1, b2)
     s1 = 0.0
     s2 = 0.0
@@ -553,10 +554,10 @@ def qp_row(active, passive, arm, knee_arm, r, s, target, knee_target, knee, tole
     b = target - sp
     if knee:
         bk = knee_target - skp
-        bp, bkp, l1, l2 = _two(w, iw, m, b, bk, True, tolerance)
+        bp, bkp, l1, l2 = _two(w, iw, m, b, bk, knee, tolerance)  # knee (True), not a literal True: one _two
         ok = abs(b - bp) <= tolerance and abs(bk - bkp) <= tolerance
     else:
-        l1, bp = _one(w, m, _C, _LO, _HI, _A, b)
+        l1, bp = _one(w, m, np.int64(_C), np.int64(_LO), np.int64(_HI), np.int64(_A), b)
         l2 = np.nan
         ok = abs(b - bp) <= tolerance
     hip = 0.0

@@ -158,6 +158,7 @@ def final_state(fibers: Any, store: np.ndarray, source: np.ndarray, force: np.nd
     """
     m, n = fibers.vmt.shape
     k = source.size // n
+    arm = np.ascontiguousarray(arm, dtype=float)  # a model's arms may be F-ordered: one compiled signature
     flag_out, value_out = np.empty((k, n), dtype=bool), np.empty((values.shape[0], k, n))
     if store.shape[0] == 0:
         results = np.empty((3, k, m, n))

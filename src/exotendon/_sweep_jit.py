@@ -332,9 +332,11 @@ def seed_rows(base: np.ndarray, m_j: np.ndarray, low: np.ndarray, high: np.ndarr
     out = np.empty((3, 1, s))
     branch = np.empty((1, s), dtype=np.int8)
     none = np.empty((0, 0, 0))
+    # unused here; a column slice, as the sweep's (_seed_iteration.cell_lists): the same layout ('A'), one signature
+    moved_list = np.empty((4, 2), dtype=np.int32)[:, :1]
     seed_pass(np.zeros(1, dtype=np.int64), np.ones((1, s), dtype=np.bool_), c(m_j).reshape(1, s), c(base), c(low),
-              np.ones((n_m, s)), c(high).reshape(1, n_m, s), np.asarray(fi, dtype=np.int64),
-              np.asarray(ei, dtype=np.int64), float(unmet), new, out[0], branch, out[1], out[2], c(base), np.ones(n_m),
-              none, False, np.zeros(1), np.zeros(1, dtype=np.int64), np.empty((4, 0), dtype=np.int32), np.empty(0), 0,
+              np.ones((n_m, s)), c(high).reshape(1, n_m, s), np.array(fi, dtype=np.int64),
+              np.array(ei, dtype=np.int64), float(unmet), new, out[0], branch, out[1], out[2], c(base), np.ones(n_m),
+              none, False, np.zeros(1), np.zeros(1, dtype=np.int64), moved_list, np.empty(0), 0,
               np.empty((0, 0), dtype=np.bool_), none)
     return new[0], out[0, 0], out[1, 0], out[2, 0], branch[0]

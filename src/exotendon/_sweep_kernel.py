@@ -391,7 +391,7 @@ def seed_kernel(model: SweepModel, m_j: np.ndarray, report: Callable[[str, float
     m = model.base_force.shape[0]
     seed = seed_rule(model)
     fibers = fiber_pass(model)
-    m_j = np.ascontiguousarray(m_j, dtype=float)
+    m_j = np.require(m_j, dtype=float, requirements=("C", "W"))  # a read-only m_j: one compiled signature too
     out = _seed.SeedOutputs.empty((k, m, n))
     # blocks of stiffness rows (independent), each iterated to its end: the block's scratch stays
     # in cache and is reused (faulted in once); as many blocks of (nearly) equal rows per thread,
@@ -464,8 +464,9 @@ def static_optimization_kernel(
     rigid = _muscle.rigid_force_coefficients(
         model.lmt, model.vmt, model.arrays, curves=model.curves, pennation=model.pennation
     )
+    c = lambda x: np.require(x, dtype=float, requirements=("C", "W"))  # noqa: E731  (F-ordered too: one signature)
     source, sample, target, coef_a, coef_p = _so.distinct_rows(  # and their rigid-tendon coefficients
-        np.asarray(m_j, dtype=float), model.target, model.passive, np.asarray(rigid.active), np.asarray(rigid.passive))
+        *map(c, (m_j, model.target, model.passive, rigid.active, rigid.passive)))
     n_rows = sample.size
     arm_rows = np.ascontiguousarray(model.arm_hip.T)  # (N, M)
     knee_rows = knee_target = None

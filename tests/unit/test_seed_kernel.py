@@ -26,6 +26,7 @@ import numpy as np
 import pytest
 
 from exotendon import _sweep_jit, _sweep_kernel
+from exotendon._seed_iteration import cell_lists
 from exotendon.muscle import ACTIVE_MULTIPLIER_FLOOR
 from exotendon.redistribution import UNMET
 from exotendon.spring import LinearTorsionalSpring
@@ -100,7 +101,7 @@ def _rule(rows, dirty, m_j, base, low, high, moment, shortfall, branch, cert, gi
     _sweep_jit.seed_pass(rows, dirty, m_j, base, low, np.ones_like(base), high, np.array([0, 1]), np.array([2, 3]),
                          UNMET, moment, shortfall, branch, np.empty((0, 0)), np.empty((0, 0)), base,
                          np.ones(4), none, False, np.zeros(m_j.shape[0]), np.zeros(m_j.shape[0], dtype=np.int64),
-                         np.empty((4, 0), dtype=np.int32), np.empty(0), 0, cert, given)
+                         cell_lists(4, 1), np.empty(0), 0, cert, given)  # the sweep's layout: one compiled copy
 
 
 @pytest.mark.parametrize("scale", [1e-9, 1e-3, 0.3, 3.0])
@@ -275,25 +276,54 @@ def test_kernel_is_the_dense_iteration_with_seven_muscles(model):
 
 
 _ONE_SIGNATURE_PROBE = """
+import dataclasses
 import numpy as np
-from exotendon import _seed_jit, _sweep_jit, _sweep_kernel
+from exotendon import (_curve_blocks, _fiber_jit, _jit_scalars, _qp_jit, _seed_jit, _so_final, _so_jit, _so_linear,
+                       _sweep_jit, _sweep_kernel, redistribution)
 from exotendon.spring import LinearTorsionalSpring
 from tests.stored_calibration import stored_sweep_calibration
 model = _sweep_kernel.sweep_model(stored_sweep_calibration())
+def moments(k):
+    return np.asarray(LinearTorsionalSpring().moment(model.hip, np.linspace(0.0, 1000.0, k)), dtype=float)
 for k in (2, 101, 1001):  # one block, several blocks, a last block shorter than the others
-    m_j = np.asarray(LinearTorsionalSpring().moment(model.hip, np.linspace(0.0, 1000.0, k)), dtype=float)
-    _sweep_kernel.seed_kernel(model, m_j)
-many = {f"{mod.__name__}.{name}": len(f.signatures) for mod in (_seed_jit, _sweep_jit)
+    _sweep_kernel.seed_kernel(model, moments(k))
+m_j = moments(12)
+for knee in (False, True):  # the static optimization, hip only and hip + knee
+    _sweep_kernel.static_optimization_kernel(model, m_j, knee_balance=knee, max_iterations=50, tolerance=1e-2)
+# another caller's layouts: F-ordered arms and MTU lengths, a read-only spring moment
+other = dataclasses.replace(model, arm_hip=np.asfortranarray(model.arm_hip), lmt=np.asfortranarray(model.lmt),
+                            cache={})
+m_j.flags.writeable = False
+_sweep_kernel.seed_kernel(other, m_j)
+_sweep_kernel.static_optimization_kernel(other, m_j, knee_balance=False, max_iterations=50, tolerance=1e-2)
+# the public QP: writable, read-only and broadcast inputs, hip only and with the knee
+rng = np.random.default_rng(0)
+active, arm = rng.uniform(500.0, 1500.0, (6, 4)), np.array([0.02, 0.04, -0.05, -0.03])
+frozen = active.copy()
+frozen.flags.writeable = False
+knee = redistribution.KneeBalance(np.array([0.0, 0.03, 0.0, -0.02]), np.linspace(-5.0, 5.0, 6))
+for a, p, k in ((active, np.zeros((6, 4)), None), (frozen, np.zeros(4), None), (active, np.zeros(4), knee),
+                (frozen, np.zeros((6, 4)), knee)):
+    redistribution.static_optimization(a, p, arm, np.linspace(-20.0, 60.0, 6), knee=k)
+base = np.array([[30.0], [10.0], [-5.0], [-15.0]])
+redistribution.bounded_seed(base, np.array([90.0]), base - 5.0, base * 2.0, np.array([True, True, False, False]))
+mods = (_curve_blocks, _fiber_jit, _jit_scalars, _qp_jit, _seed_jit, _so_final, _so_jit, _so_linear, _sweep_jit)
+many = {f"{mod.__name__}.{name}": [str(s) for s in f.signatures] for mod in mods
         for name, f in vars(mod).items() if hasattr(f, "signatures") and len(f.signatures) > 1}
 print(many)
 """
 
 
-def test_every_compiled_seed_stage_compiles_once_for_every_grid():
+def test_every_compiled_stage_compiles_once_for_every_grid_mode_and_caller():
     """Regression (issue 13, cold run): a (4, ·) cell list passed as a column slice is C-contiguous
     only when the slice is the whole row, so the stages compiled a 'C' and an 'A' version, 6.4 s
     more of a cold ``exotendon run``. SeedWorkspace's lists are one column wider: one version.
-    In a fresh process (the suite's other tests may call the stages with other layouts)."""
+    Likewise (issue 9) every compiled function of the sweep and of the QP compiles once whatever
+    the caller's array flags: read-only or broadcast QP inputs, F-ordered model arrays, a
+    read-only spring moment, the seed rule called by ``bounded_seed``, and module constants
+    passed as arguments (typed ``Literal[int]``, one copy per value) were 17 extra versions, 2.1 MB
+    of machine code. In a fresh process (the suite's other tests may call the stages with other
+    layouts)."""
     import os
     import subprocess
     import sys
@@ -304,3 +334,46 @@ def test_every_compiled_seed_stage_compiles_once_for_every_grid():
                          env={**os.environ, "PYTHONPATH": f"{root / 'src'}:{root}"})
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "{}", out.stdout
+
+
+_JIT_MODULES = ("_curve_blocks", "_fiber_jit", "_jit_scalars", "_qp_jit", "_seed_jit", "_so_final", "_so_jit",
+                "_so_linear", "_sweep_jit")
+
+
+def test_no_compiled_call_passes_a_constant_argument():
+    """Regression (issue 9): numba types a constant argument (``0``, ``True``, a module constant
+    such as a scratch row ``_C``) as ``Literal[...]`` and compiles the callee once per value, a
+    duplicate the probe above cannot see once the cache is warm (then the callees are not
+    compiled at all): ``_qp_jit._one`` was compiled for rows (0, 2, 3, 4) and (13, 14, 15, 4),
+    ``_two`` for ``True`` and for a bool. Inside every compiled function of the sweep's modules, a
+    call of a compiled (not inlined) function passes no constant; ``np.int64(_C)`` is an int64."""
+    import ast
+    import importlib
+    import inspect
+
+    from numba.core.registry import CPUDispatcher
+
+    def constant(node, mod):
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+            node = node.operand
+        if isinstance(node, ast.Constant):
+            return isinstance(node.value, (bool, int, str))
+        value = getattr(mod, node.id, None) if isinstance(node, ast.Name) else None
+        return isinstance(value, (bool, int, str))
+
+    found, calls = [], 0
+    for name in _JIT_MODULES:
+        mod = importlib.import_module(f"exotendon.{name}")
+        for fn in ast.parse(inspect.getsource(mod)).body:
+            if not (isinstance(fn, ast.FunctionDef) and isinstance(getattr(mod, fn.name, None), CPUDispatcher)):
+                continue
+            for call in ast.walk(fn):
+                callee = getattr(mod, call.func.id, None) if isinstance(call, ast.Call) and isinstance(
+                    call.func, ast.Name) else None
+                if not (isinstance(callee, CPUDispatcher) and callee.targetoptions.get("inline") != "always"):
+                    continue
+                calls += 1
+                found += [f"{name}.{fn.name} line {call.lineno}: {call.func.id}(… {ast.unparse(a)} …)"
+                          for a in list(call.args) + [k.value for k in call.keywords] if constant(a, mod)]
+    assert calls > 20  # the scan sees the calls (qp_row → _two → _project, _boundary, _newton, …)
+    assert found == []
