@@ -39,8 +39,10 @@ _LO, _HI, _AF, _NEWF, _W1, _W2, _ROOM, _GIVEN, _MORE, _OPEN, _COL = range(3, 14)
 #: The muscle set whose rule gets its own compiled copy of :func:`seed_pass`, with the counts
 #: (muscles, flexors) as constants: its loops over muscles fully unrolled, the same arithmetic in
 #: the same order (the default set: 2 flexors, 2 extensors; the rule took 25–30 % less time). The
-#: two copies are separate compiled functions, each compiled (or loaded) on its first use.
+#: two copies are separate compiled functions, each compiled (or loaded) on its first use: the
+#: unrolled one passes the counts as constants (``Literal[int]``, on purpose) to :func:`_seed_rule`.
 UNROLLED_MUSCLES, UNROLLED_FLEXORS = 4, 2
+UNROLLED_EXTENSORS = UNROLLED_MUSCLES - UNROLLED_FLEXORS
 
 
 def seed_pass(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, shortfall, branch, demand, extra,
@@ -86,7 +88,7 @@ def _seed_pass_unrolled(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, m
     """:func:`seed_pass` for :data:`UNROLLED_MUSCLES` muscles of which :data:`UNROLLED_FLEXORS` flexors."""
     args = (rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, shortfall, branch, demand, extra,
             base_force, fmax, force, first, change, nans, moved_list, normalized, moved, cert, given)
-    return _seed_rule(args, UNROLLED_MUSCLES, UNROLLED_FLEXORS, UNROLLED_MUSCLES - UNROLLED_FLEXORS)
+    return _seed_rule(args, UNROLLED_MUSCLES, UNROLLED_FLEXORS, UNROLLED_EXTENSORS)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -98,10 +100,12 @@ def _seed_pass_any(rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment
     return _seed_rule(args, base.shape[0], fi.size, ei.size)
 
 
-@njit(inline="always", cache=True, error_model="numpy", nogil=True)
+@njit(cache=True, error_model="numpy", nogil=True)
 def _seed_rule(args, n_m, nf, ne):
-    """:func:`seed_pass` with ``n_m`` muscles, ``nf`` flexors and ``ne`` extensors (constants
-    where inlined with constants)."""
+    """:func:`seed_pass` with ``n_m`` muscles, ``nf`` flexors and ``ne`` extensors (compiled for
+    the constants of :func:`_seed_pass_unrolled`, and for any counts). Called, not inlined: numba's
+    inlining of this body took 3.5 of the 4.2 CPU-s of compiling the unrolled rule, for the same
+    bits and no measurable difference in speed."""
     (rows, dirty, m_j, base, low, arm, high, fi, ei, unmet, moment, shortfall, branch, demand, extra,
      base_force, fmax, force, first, change, nans, moved_list, normalized, moved, cert, given) = args
     n = base.shape[1]

@@ -346,7 +346,8 @@ def test_no_compiled_call_passes_a_constant_argument():
     duplicate the probe above cannot see once the cache is warm (then the callees are not
     compiled at all): ``_qp_jit._one`` was compiled for rows (0, 2, 3, 4) and (13, 14, 15, 4),
     ``_two`` for ``True`` and for a bool. Inside every compiled function of the sweep's modules, a
-    call of a compiled (not inlined) function passes no constant; ``np.int64(_C)`` is an int64."""
+    call of a compiled (not inlined) function passes no constant; ``np.int64(_C)`` is an int64.
+    The one exception is deliberate: the unrolled seed rule's counts (one call, its own copy)."""
     import ast
     import importlib
     import inspect
@@ -373,6 +374,8 @@ def test_no_compiled_call_passes_a_constant_argument():
                 if not (isinstance(callee, CPUDispatcher) and callee.targetoptions.get("inline") != "always"):
                     continue
                 calls += 1
+                if (name, fn.name, call.func.id) == ("_sweep_jit", "_seed_pass_unrolled", "_seed_rule"):
+                    continue
                 found += [f"{name}.{fn.name} line {call.lineno}: {call.func.id}(… {ast.unparse(a)} …)"
                           for a in list(call.args) + [k.value for k in call.keywords] if constant(a, mod)]
     assert calls > 20  # the scan sees the calls (qp_row → _two → _project, _boundary, _newton, …)
