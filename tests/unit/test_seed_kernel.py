@@ -321,9 +321,9 @@ def test_every_compiled_stage_compiles_once_for_every_grid_mode_and_caller():
     Likewise (issue 9) every compiled function of the sweep and of the QP compiles once whatever
     the caller's array flags: read-only or broadcast QP inputs, F-ordered model arrays, a
     read-only spring moment, the seed rule called by ``bounded_seed``, and module constants
-    passed as arguments (typed ``Literal[int]``, one copy per value) were 17 extra versions, 2.1 MB
-    of machine code. In a fresh process (the suite's other tests may call the stages with other
-    layouts)."""
+    passed as arguments (typed ``Literal[int]``, one copy per value) were 15 extra versions, 2.4 MB
+    of machine code, in a cold run of the suite. In a fresh process (the suite's other tests may
+    call the stages with other layouts)."""
     import os
     import subprocess
     import sys
