@@ -33,7 +33,7 @@ from ..muscle import MIN_FIBER_PROJECTION
 from .objective import EmgReference, KneeBand
 
 __all__ = ["FixedInputs", "forward_fixed", "objective_constants", "rigid_forces", "delayed_activation",
-           "scaled_activation", "box_scales", "lever_arm_paths", "differential_evolution", "pattern_search", "PATTERN_SWEEPS", "PATTERN_STEP",
+           "scaled_activation", "box_scales", "lever_arm_paths", "path_plans", "differential_evolution", "pattern_search", "PATTERN_SWEEPS", "PATTERN_STEP",
            "PATTERN_MIN_STEP", "PATTERN_OFFSETS"]
 
 
@@ -174,12 +174,15 @@ def objective_constants(problem: Any) -> dict[str, Any]:
     per_force = (None if problem.fixed is None
                  else problem.fixed.hip_arm / problem.base_scale[:, None] / problem.settings.model_mass)
     bi = np.asarray(problem.biarticular, dtype=bool)
+    joints = {j: problem.geometry.joint_arrays(j) for j in ("hip", "knee")} if problem.n_beta else None
     return {"sides": np.stack([problem.flexor, ~problem.flexor]).astype(float), "r": r, "rr": float(r @ r),
             "per_force": per_force, "biarticular": bi,
             "emg": None if problem.emg_weight is None else EmgReference.of(problem.emg_reference, problem.emg_weight),
             "knee": None if problem.knee_target is None else KneeBand.of(problem.knee_target),
             "knee_arm": None if problem.fixed is None else problem.fixed.knee_arm[bi],
-            "joints": {j: problem.geometry.joint_arrays(j) for j in ("hip", "knee")} if problem.n_beta else None}
+            "joints": joints, "paths": None if joints is None else path_plans(joints, problem.hip, problem.knee),
+            "spectrum": (np.fft.rfft(np.asarray(problem.emg, dtype=float), axis=-1)
+                         if problem.fixed is None and problem.settings.test_curves == "emg" else None)}
 
 
 def lever_arm_paths(problem: Any, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -187,19 +190,59 @@ def lever_arm_paths(problem: Any, beta: np.ndarray) -> tuple[np.ndarray, np.ndar
 
     :func:`exotendon.geometry.mtu_length` and :func:`exotendon.geometry.moment_arms` in one
     pass: β(t) = β⁰ + κ θ(t) of each joint computed once for both (and the joint arrays once
-    per problem, ``constants["joints"]``), every other operation theirs in their order, the
-    same bits (tests/unit/test_calibration.py).  ``beta`` must be finite (the caller checks).
+    per problem, ``constants["joints"]``, with their unknown-independent products,
+    :func:`path_plans`), every other operation theirs in their order, the same bits
+    (tests/unit/test_calibration.py).  The temporaries are reused in place, and the rows of a
+    muscle that does not cross a joint (r = s = κ = 0) are not evaluated over the cycle: their
+    length term is exactly 0 and their arm ``(s r) sin β⁰`` (β(t) = β⁰ + 0 θ(t) = β⁰ for β⁰ ≠ −0).
+    ``beta`` must be finite (the caller checks).
     """
-    length = problem.geometry.neutral_mtu_length[:, None]
+    c = problem.constants
+    plans = c.get("paths")
+    if plans is None:  # a subset's constants (calibration/rows.py): computed once per subset
+        plans = c["paths"] = path_plans(c["joints"], problem.hip, problem.knee)
+    neutral = problem.geometry.neutral_mtu_length[:, None]
+    length = None
     arms = []
-    for joint, theta in (("hip", problem.hip), ("knee", problem.knee)):
-        r, s, k, idx = problem.constants["joints"][joint]
-        b0 = np.take(beta, np.where(idx < 0, 0, idx), axis=-1)[..., :, None]  # (P, M, 1); dummy where not crossed
-        bt = b0 + k[:, None] * theta[..., None, :]
-        r, s, k = r[:, None], s[:, None], k[:, None]
-        length = length - s * k * r * (np.cos(b0) - np.cos(bt))
-        arms.append(s * r * np.sin(bt))
+    for take, cross, idle, kt, skr, sr, sr_idle in plans:
+        b0 = np.take(beta, take, axis=-1)[..., :, None]  # (P, M, 1); dummy where not crossed
+        b0c = b0 if idle is None else b0[:, cross]
+        bt = np.add(b0c, kt)  # β(t) = β⁰ + κ θ(t), (P, C, N)
+        term = np.cos(bt)
+        np.subtract(np.cos(b0c), term, out=term)
+        np.multiply(skr, term, out=term)  # s κ r (cos β⁰ − cos β(t))
+        if idle is None:
+            length = np.subtract(neutral if length is None else length, term, out=term if length is None else length)
+        else:
+            if length is None:
+                length = np.empty(b0.shape[:-1] + kt.shape[-1:])
+                length[...] = neutral
+            length[:, cross] = np.subtract(length[:, cross], term, out=term)
+        arm = np.multiply(sr, np.sin(bt, out=bt), out=bt)  # s r sin β(t)
+        if idle is not None:
+            full = np.empty(arm.shape[:1] + b0.shape[1:2] + arm.shape[2:])
+            full[:, cross] = arm
+            full[:, idle] = sr_idle * np.sin(b0[:, idle])
+            arm = full
+        arms.append(arm)
     return length, arms[0], arms[1]
+
+
+def path_plans(joints: dict, hip: np.ndarray, knee: np.ndarray) -> list[tuple]:
+    """Per joint (hip, knee) of ``joints`` (``constants["joints"]``: r, s, κ, β-index (M,)) and
+    the joint angles (N,): the β⁰ column of each muscle, the crossing muscles' rows (and the
+    others', None when every muscle crosses), κ θ(t) (C, N), s κ r and s r (C, 1), and s r of
+    the others (I, 1) (:func:`lever_arm_paths`)."""
+    plans = []
+    for joint, theta in (("hip", hip), ("knee", knee)):
+        r, s, k, idx = joints[joint]
+        crossed = (r != 0) | (s != 0) | (k != 0)
+        cross, idle = np.flatnonzero(crossed), np.flatnonzero(~crossed)
+        col = lambda a, rows: np.asarray(a, dtype=float)[rows][:, None]  # noqa: E731
+        skr, sr = s * k * r, s * r
+        plans.append((np.where(idx < 0, 0, idx), cross, idle if idle.size else None,
+                      k[cross][:, None] * theta[..., None, :], col(skr, cross), col(sr, cross), col(sr, idle)))
+    return plans
 
 
 def box_scales(uu: np.ndarray, ww: np.ndarray, uw: np.ndarray, ur: np.ndarray, wr: np.ndarray, rr: float,

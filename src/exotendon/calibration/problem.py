@@ -38,7 +38,7 @@ from ..anatomical_model import anatomical_model
 from ..geometry import HipGeometry, PathGeometry
 from .kernel import (FixedInputs, box_scales, delayed_activation, differential_evolution, forward_fixed,
                      lever_arm_paths, objective_constants, pattern_search, rigid_forces, scaled_activation)
-from .rows import MuscleRows
+from .rows import MuscleRows, spectral_rows
 from .no_emg import has_emg, hybrid_test_activations, so_test_activations
 from .objective import W_EFFORT, W_EMG, W_KNEE, W_REG, regularization
 from .settings import (
@@ -352,11 +352,15 @@ def step_h_activation(problem: Problem, delay: np.ndarray, gain: np.ndarray,
     if problem.settings.test_curves == "emg":
         if problem.fixed is not None and shape is not None:  # the stored spectrum (kernel.py)
             return scaled_activation(offset, gain, delayed_activation(problem.fixed, problem.emg.shape[-1], delay, shape))
-        # a Fourier phase shift: smooth in d (linear interpolation has a kink at every sample)
-        e = spectral_delay(problem.emg, np.asarray(delay, float), float(problem.gait.stride_time))
-        if shape is not None:
-            e = shape_factor_map(np.clip(e, 0.0, 1.0), np.asarray(shape, float)[..., None])
-        return offset[..., None] + (1.0 - offset[..., None]) * gain[..., None] * e
+        # a Fourier phase shift: smooth in d (linear interpolation has a kink at every sample);
+        # from the stored spectrum (rows.spectral_rows, the same bits), already clipped to [0, 1]
+        d, spectrum = np.asarray(delay, float), problem.constants["spectrum"]
+        e = (spectral_rows(spectrum, problem.emg.shape[-1], d, float(problem.gait.stride_time))
+             if spectrum is not None and d.shape == offset.shape and np.all(np.isfinite(d))
+             else spectral_delay(problem.emg, d, float(problem.gait.stride_time)))
+        e = e if shape is None else shape_factor_map(e, np.asarray(shape, float)[..., None])
+        return scaled_activation(offset, gain, e) if e.shape[:-1] == np.shape(offset) else (
+            offset[..., None] + (1.0 - offset[..., None]) * gain[..., None] * e)
     shift = np.asarray(delay, dtype=float) / float(problem.gait.stride_time) * problem.emg.shape[-1]
     e = periodic_shift(problem.emg, shift)
     return offset[..., None] + (1.0 - offset[..., None]) * gain[..., None] * e
