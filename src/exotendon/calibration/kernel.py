@@ -281,7 +281,8 @@ def box_scales(uu: np.ndarray, ww: np.ndarray, uw: np.ndarray, ur: np.ndarray, w
 
 
 def rigid_forces(problem: Any, mtu_length: np.ndarray, mtu_velocity: np.ndarray, arrays: Any,
-                 activation: np.ndarray, relative_scale: np.ndarray) -> np.ndarray:
+                 activation: np.ndarray, relative_scale: np.ndarray, *, slack: np.ndarray | None = None,
+                 shortening: np.ndarray | None = None) -> np.ndarray:
     """``relative_scale · rigid_force_coefficients(...).force(activation)`` for pennation "none", (P, M, N) [N].
 
     The generic step-H path (a lever-arm geometry: MTU lengths per candidate) with the curves
@@ -290,6 +291,9 @@ def rigid_forces(problem: Any, mtu_length: np.ndarray, mtu_velocity: np.ndarray,
     so every other operation is the one of :func:`exotendon.muscle.rigid_force_coefficients`
     in the same order: ``rel · ((F_max f_L) f_V · a + F_max f_PE)``, the same bits.
     Non-finite MTU lengths or velocities go through ``rigid_force_coefficients`` (its error).
+    ``slack`` (L_MT − L_s) and ``shortening`` (−v_MT), if given with the result's shape, are
+    the caller's values of the first operations (computed once for the fiber stretch and the
+    MTU velocity): their buffers are overwritten, the same bits.
     """
     lmt = np.asarray(mtu_length, dtype=float)
     vmt = np.asarray(mtu_velocity, dtype=float)
@@ -302,12 +306,11 @@ def rigid_forces(problem: Any, mtu_length: np.ndarray, mtu_velocity: np.ndarray,
                           col(arrays.max_isometric_force), col(arrays.max_fiber_velocity))
     shape = np.broadcast_shapes(lmt.shape, vmt.shape, l0.shape, ls.shape, fmax.shape, vmax.shape,
                                 np.shape(activation), np.shape(relative_scale))
-    l_norm = np.empty(shape)
-    np.subtract(lmt, ls, out=l_norm)
+    l_norm = slack if slack is not None and slack.shape == shape else np.subtract(lmt, ls, out=np.empty(shape))
     np.maximum(l_norm, MIN_FIBER_PROJECTION * l0, out=l_norm)
     l_norm /= l0
-    v_norm = np.empty(shape)
-    np.negative(vmt, out=v_norm)
+    v_norm = (shortening if shortening is not None and shortening.shape == shape
+              else np.negative(vmt, out=np.empty(shape)))
     v_norm /= vmax
     blocks, flat = _blocks(problem.curves), l_norm.reshape(-1)
     force, other = np.empty(shape), np.empty(shape)

@@ -393,22 +393,23 @@ def step_h_forces(problem: Problem, x: np.ndarray, rows: MuscleRows | None = Non
         lmt = geometry_module.mtu_length(problem.hip, problem.knee, geom, beta=u["beta0"])
         arms = geometry_module.moment_arms(problem.hip, problem.knee, geom, beta=u["beta0"])
         hip_arm, knee_arm = arms.hip, arms.knee
-    # dL_MT/dt = −Σ_j arm_ij θ̇_j (what geometry.mtu_velocity computes; arms reused)
-    vmt = -(knee_arm * problem.knee_velocity + hip_arm * problem.hip_velocity)
+    # dL_MT/dt = −Σ_j arm_ij θ̇_j (what geometry.mtu_velocity computes; arms reused), its negation kept
+    shortening = knee_arm * problem.knee_velocity + hip_arm * problem.hip_velocity
+    vmt = -shortening
     arrays = problem.arrays_h
     if problem.n_subject_factors:
         arrays = dataclasses.replace(
             arrays, optimal_fiber_length=np.asarray(arrays.optimal_fiber_length) * u["l0_factor"],
             tendon_slack_length=np.asarray(arrays.tendon_slack_length) * u["slack_factor"])
     # largest rigid-tendon fiber stretch over the cycle, (P, M) [l0] (an upper bound of the
-    # compliant tendon's: a stretched tendon shortens the fiber)
+    # compliant tendon's: a stretched tendon shortens the fiber); max(s) / l0 = max(s / l0), l0 > 0
     l0 = np.asarray(arrays.optimal_fiber_length, dtype=float) * np.cos(np.asarray(arrays.pennation_angle))
-    stretch = ((lmt - np.asarray(arrays.tendon_slack_length, dtype=float)[..., None])
-               / np.asarray(l0)[..., None]).max(axis=-1)
+    slack = lmt - np.asarray(arrays.tendon_slack_length, dtype=float)[..., None]
+    stretch = slack.max(axis=-1) / np.asarray(l0)
     a = step_h_activation(problem, u["delay"], u["gain"], u["offset"], u["shape"])
     rel = (u["scale"] / problem.base_scale)[..., None]  # (P, M, 1)
     if problem.settings.pennation == "none":  # the curves in place, the same bits (kernel.py)
-        force = rigid_forces(problem, lmt, vmt, arrays, a, rel)
+        force = rigid_forces(problem, lmt, vmt, arrays, a, rel, slack=slack, shortening=shortening)
     else:
         force = rel * _muscle.rigid_force_coefficients(
             lmt, vmt, arrays, curves=problem.curves, pennation=problem.settings.pennation).force(a)

@@ -191,11 +191,14 @@ class MuscleRows:
         t = np.arange(beta.shape[0])
         angles = np.concatenate([beta[t, index] for index in sub.beta_index])[None]  # (1, 2 T)
         lmt, hip_arm, knee_arm = lever_arm_paths(sub, angles)
-        vmt = -(knee_arm * problem.knee_velocity + hip_arm * problem.hip_velocity)
-        stretch = ((lmt - sub.arrays.tendon_slack_length[..., None]) / sub.l0[..., None]).max(axis=-1)
+        shortening = knee_arm * problem.knee_velocity + hip_arm * problem.hip_velocity
+        vmt = -shortening
+        slack = lmt - sub.arrays.tendon_slack_length[..., None]
+        stretch = slack.max(axis=-1) / sub.l0  # max(s / l0) = max(s) / l0 (l0 > 0)
         e = self._envelope(problem, sub.spectrum, pu["delay"], pu["shape"])
         envelope = e.copy()
         rel = (pu["scale"] / sub.base_scale)[..., None]
-        force = rigid_forces(sub, lmt, vmt, sub.arrays, scaled_activation(pu["offset"], pu["gain"], e), rel)
+        force = rigid_forces(sub, lmt, vmt, sub.arrays, scaled_activation(pu["offset"], pu["gain"], e), rel,
+                             slack=slack, shortening=shortening)
         return {"force": force, "fiber_stretch": stretch, "envelope": envelope, "hip_arm": hip_arm,
                 "knee_arm": knee_arm, "mtu_length": lmt, "mtu_velocity": vmt}
