@@ -297,7 +297,8 @@ def rigid_forces(problem: Any, mtu_length: np.ndarray, mtu_velocity: np.ndarray,
     """
     lmt = np.asarray(mtu_length, dtype=float)
     vmt = np.asarray(mtu_velocity, dtype=float)
-    if not (np.all(np.isfinite(lmt)) and np.all(np.isfinite(vmt))):  # the reference raises
+    # a sum is finite only if every term is (a finite overflow only costs the reference call)
+    if not (np.isfinite(lmt.sum()) and np.isfinite(vmt.sum())):  # the reference raises
         from ..muscle import rigid_force_coefficients
 
         rigid_force_coefficients(lmt, vmt, arrays, curves=problem.curves, pennation="none")

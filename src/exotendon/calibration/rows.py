@@ -113,8 +113,8 @@ class MuscleRows:
     @staticmethod
     def _envelope(problem: Any, spectrum: np.ndarray, delay: np.ndarray, shape: np.ndarray) -> np.ndarray:
         """The delayed, shape-mapped activation e of step_h_activation without the fixed inputs."""
-        e = spectral_rows(spectrum, problem.emg.shape[-1], delay, float(problem.gait.stride_time))
-        return shape_factor_map(np.clip(e, 0.0, 1.0), np.asarray(shape, float)[..., None])
+        e = spectral_rows(spectrum, problem.emg.shape[-1], delay, float(problem.gait.stride_time))  # clipped
+        return shape_factor_map(e, np.asarray(shape, float)[..., None])
 
     def _subset(self, problem: Any, i: np.ndarray) -> SimpleNamespace:
         """The forward model's inputs of the muscles ``i`` (one per changed pair), cached: the
