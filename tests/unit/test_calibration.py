@@ -731,3 +731,29 @@ def test_lever_arm_paths_give_the_bits_of_the_geometry(gait, anatomy):
         np.testing.assert_array_equal(lmt, G.mtu_length(problem.hip, problem.knee, problem.geometry, beta=b))
         np.testing.assert_array_equal(hip, arms.hip)
         np.testing.assert_array_equal(knee, arms.knee)
+
+
+def test_lever_arm_activation_and_forces_give_the_bits_of_their_expressions(gait):
+    # the lever-arm geometry's step_h_activation (the EMG spectrum stored per Problem, the
+    # clipped envelope not clipped again, o + (1 - o) g e in place) and rigid_forces with the
+    # caller's slack and shortening velocity are the expressions they replace, bit for bit
+    from exotendon.calibration.kernel import lever_arm_paths, rigid_forces
+    from exotendon.emg import shape_factor_map, spectral_delay
+
+    problem = CP.Problem.build(gait, C.CalibrationSettings().replace(anatomy="paper"))
+    assert problem.fixed is None and problem.constants["spectrum"] is not None
+    box = problem.bounds
+    x = box[:, :1] + np.random.default_rng(11).random((box.shape[0], 23)) * (box[:, 1:] - box[:, :1])
+    u = CP.unpack(problem, x)
+    e = spectral_delay(problem.emg, u["delay"], float(problem.gait.stride_time))
+    e = shape_factor_map(np.clip(e, 0.0, 1.0), u["shape"][..., None])
+    o, g = u["offset"][..., None], u["gain"][..., None]
+    a = CP.step_h_activation(problem, u["delay"], u["gain"], u["offset"], u["shape"])
+    assert a.tobytes() == (o + (1.0 - o) * g * e).tobytes()
+    lmt, hip, knee = lever_arm_paths(problem, u["beta0"])
+    vmt = -(knee * problem.knee_velocity + hip * problem.hip_velocity)
+    rel = (u["scale"] / problem.base_scale)[..., None]
+    want = rigid_forces(problem, lmt, vmt, problem.arrays_h, a, rel)
+    slack = lmt - np.asarray(problem.arrays_h.tendon_slack_length)[:, None]
+    got = rigid_forces(problem, lmt, vmt, problem.arrays_h, a, rel, slack=slack, shortening=-vmt)
+    assert got.tobytes() == want.tobytes()
