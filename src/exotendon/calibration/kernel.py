@@ -232,7 +232,17 @@ def path_plans(joints: dict, hip: np.ndarray, knee: np.ndarray) -> list[tuple]:
     """Per joint (hip, knee) of ``joints`` (``constants["joints"]``: r, s, κ, β-index (M,)) and
     the joint angles (N,): the β⁰ column of each muscle, the crossing muscles' rows (and the
     others', None when every muscle crosses), κ θ(t) (C, N), s κ r and s r (C, 1), and s r of
-    the others (I, 1) (:func:`lever_arm_paths`)."""
+    the others (I, 1) (:func:`lever_arm_paths`).
+
+    Examples
+    --------
+    >>> from exotendon.gait import load_gait
+    >>> from exotendon.calibration.problem import Problem
+    >>> from exotendon.calibration import CalibrationSettings
+    >>> hip, knee = Problem.build(load_gait(), CalibrationSettings(variant="paper")).constants["paths"]
+    >>> hip[2] is None, knee[2].tolist()       # all four muscles cross the hip; two not the knee
+    (True, [0, 2])
+    """
     plans = []
     for joint, theta in (("hip", hip), ("knee", knee)):
         r, s, k, idx = joints[joint]
