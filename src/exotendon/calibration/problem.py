@@ -38,7 +38,7 @@ from ..anatomical_model import anatomical_model
 from ..geometry import HipGeometry, PathGeometry
 from .kernel import (FixedInputs, box_scales, delayed_activation, differential_evolution, forward_fixed,
                      lever_arm_paths, objective_constants, pattern_search, rigid_forces, scaled_activation)
-from .rows import MuscleRows
+from .rows import MuscleRows, spectral_rows
 from .no_emg import has_emg, hybrid_test_activations, so_test_activations
 from .objective import W_EFFORT, W_EMG, W_KNEE, W_REG, regularization
 from .settings import (
@@ -352,11 +352,15 @@ def step_h_activation(problem: Problem, delay: np.ndarray, gain: np.ndarray,
     if problem.settings.test_curves == "emg":
         if problem.fixed is not None and shape is not None:  # the stored spectrum (kernel.py)
             return scaled_activation(offset, gain, delayed_activation(problem.fixed, problem.emg.shape[-1], delay, shape))
-        # a Fourier phase shift: smooth in d (linear interpolation has a kink at every sample)
-        e = spectral_delay(problem.emg, np.asarray(delay, float), float(problem.gait.stride_time))
-        if shape is not None:
-            e = shape_factor_map(np.clip(e, 0.0, 1.0), np.asarray(shape, float)[..., None])
-        return offset[..., None] + (1.0 - offset[..., None]) * gain[..., None] * e
+        # a Fourier phase shift: smooth in d (linear interpolation has a kink at every sample);
+        # from the stored spectrum (rows.spectral_rows, the same bits), already clipped to [0, 1]
+        d, spectrum = np.asarray(delay, float), problem.constants["spectrum"]
+        e = (spectral_rows(spectrum, problem.emg.shape[-1], d, float(problem.gait.stride_time))
+             if spectrum is not None and d.shape == offset.shape and np.all(np.isfinite(d))
+             else spectral_delay(problem.emg, d, float(problem.gait.stride_time)))
+        e = e if shape is None else shape_factor_map(e, np.asarray(shape, float)[..., None])
+        return scaled_activation(offset, gain, e) if e.shape[:-1] == np.shape(offset) else (
+            offset[..., None] + (1.0 - offset[..., None]) * gain[..., None] * e)
     shift = np.asarray(delay, dtype=float) / float(problem.gait.stride_time) * problem.emg.shape[-1]
     e = periodic_shift(problem.emg, shift)
     return offset[..., None] + (1.0 - offset[..., None]) * gain[..., None] * e
@@ -389,22 +393,23 @@ def step_h_forces(problem: Problem, x: np.ndarray, rows: MuscleRows | None = Non
         lmt = geometry_module.mtu_length(problem.hip, problem.knee, geom, beta=u["beta0"])
         arms = geometry_module.moment_arms(problem.hip, problem.knee, geom, beta=u["beta0"])
         hip_arm, knee_arm = arms.hip, arms.knee
-    # dL_MT/dt = −Σ_j arm_ij θ̇_j (what geometry.mtu_velocity computes; arms reused)
-    vmt = -(knee_arm * problem.knee_velocity + hip_arm * problem.hip_velocity)
+    # dL_MT/dt = −Σ_j arm_ij θ̇_j (what geometry.mtu_velocity computes; arms reused), its negation kept
+    shortening = knee_arm * problem.knee_velocity + hip_arm * problem.hip_velocity
+    vmt = -shortening
     arrays = problem.arrays_h
     if problem.n_subject_factors:
         arrays = dataclasses.replace(
             arrays, optimal_fiber_length=np.asarray(arrays.optimal_fiber_length) * u["l0_factor"],
             tendon_slack_length=np.asarray(arrays.tendon_slack_length) * u["slack_factor"])
     # largest rigid-tendon fiber stretch over the cycle, (P, M) [l0] (an upper bound of the
-    # compliant tendon's: a stretched tendon shortens the fiber)
+    # compliant tendon's: a stretched tendon shortens the fiber); max(s) / l0 = max(s / l0), l0 > 0
     l0 = np.asarray(arrays.optimal_fiber_length, dtype=float) * np.cos(np.asarray(arrays.pennation_angle))
-    stretch = ((lmt - np.asarray(arrays.tendon_slack_length, dtype=float)[..., None])
-               / np.asarray(l0)[..., None]).max(axis=-1)
+    slack = lmt - np.asarray(arrays.tendon_slack_length, dtype=float)[..., None]
+    stretch = slack.max(axis=-1) / np.asarray(l0)
     a = step_h_activation(problem, u["delay"], u["gain"], u["offset"], u["shape"])
     rel = (u["scale"] / problem.base_scale)[..., None]  # (P, M, 1)
     if problem.settings.pennation == "none":  # the curves in place, the same bits (kernel.py)
-        force = rigid_forces(problem, lmt, vmt, arrays, a, rel)
+        force = rigid_forces(problem, lmt, vmt, arrays, a, rel, slack=slack, shortening=shortening)
     else:
         force = rel * _muscle.rigid_force_coefficients(
             lmt, vmt, arrays, curves=problem.curves, pennation=problem.settings.pennation).force(a)
