@@ -25,12 +25,15 @@ OUTPUT_LABELS = {"optimal_stiffness": "optimal stiffness J*", "saving_at_optimum
 def figure_sensitivity(ds: Any, outputs: tuple[str, ...] = ("optimal_stiffness", "saving_at_optimum")) -> Any:
     """Bars of S1 and ST (± their interval half-widths) per input, one panel per output; and,
     when the Dataset has per-muscle outputs (``energy_change_<muscle>``), a panel of their ST."""
-    import matplotlib.pyplot as plt
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
     names = [str(v) for v in ds["input"].values]
     muscle_outputs = [str(o) for o in ds["output"].values if str(o).startswith("energy_change_")]
     panels = len(outputs) + (1 if muscle_outputs else 0)
-    fig, axes = plt.subplots(panels, 1, figsize=(10, 3.2 * panels), constrained_layout=True)
+    fig = Figure(figsize=(10, 3.2 * panels), constrained_layout=True)
+    FigureCanvasAgg(fig)  # no pyplot: the figure is freed with its last reference
+    axes = fig.subplots(panels, 1)
     axes = np.atleast_1d(axes)
     x = np.arange(len(names))
     for ax, out in zip(axes, outputs):

@@ -31,7 +31,8 @@ def figure_population(ds: Any, quantile: float | None = None) -> Any:
     """Four panels: histograms of J* and of the saving at J*; probability of saving and mean
     saving (with its 10–90 % band) against J at θe = 0; the mean-saving map over (θe, J) with
     the robust design (a fifth panel when the map has more than one θe)."""
-    import matplotlib.pyplot as plt
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
     s = savings(ds)
     theta = np.asarray(s["engagement_angle"].values, dtype=float)
@@ -39,7 +40,9 @@ def figure_population(ds: Any, quantile: float | None = None) -> Any:
     grid = np.asarray(s["stiffness"].values, dtype=float)
     ok = np.asarray(ds["error"].values) == ""
     panels = 4 + (1 if theta.size > 1 else 0)
-    fig, axes = plt.subplots(1, panels, figsize=(4.0 * panels, 3.6), constrained_layout=True)
+    fig = Figure(figsize=(4.0 * panels, 3.6), constrained_layout=True)
+    FigureCanvasAgg(fig)  # no pyplot: the figure is freed with its last reference
+    axes = fig.subplots(1, panels)
     j = np.asarray(ds["optimal_stiffness"].values, dtype=float)[ok]
     axes[0].hist(j[np.isfinite(j)], bins=20, color="tab:blue")
     axes[0].set_xlabel("J* at θe = 0 (N·m/rad)")
