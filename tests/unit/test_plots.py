@@ -438,6 +438,16 @@ def test_fixed_margins_keep_every_label_inside_the_figure_and_panels_apart():
 needs_fork = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the figure process is forked (Linux only)")
 
 
+@pytest.fixture
+def no_warm_up(monkeypatch):
+    """The figure processes started in the test skip their warm-up (``plots._prepare_drawing``:
+    a small figure drawn to memory before any data, ~0.05 CPU-s a process here, where matplotlib
+    is already imported), for tests about what the process draws, raises and how it stops, not
+    about its warm-up (whose errors the process ignores anyway). The test of the whole sequence,
+    warm-up included, is the first one below."""
+    monkeypatch.setattr(plots, "_prepare_drawing", lambda: None)
+
+
 @needs_fork
 def test_figure_process_started_before_the_data_draws_the_pixels_of_a_serial_drawing(synthetic_figures, tmp_path,
                                                                                      monkeypatch):
@@ -462,7 +472,7 @@ def test_figure_process_started_before_the_data_draws_the_pixels_of_a_serial_dra
 
 @needs_fork
 def test_figures_the_process_did_not_write_are_drawn_here_and_their_error_raised_here(tmp_path, monkeypatch,
-                                                                                      figures_not_drawn):
+                                                                                      figures_not_drawn, no_warm_up):
     from exotendon.plots import _workers
 
     monkeypatch.setattr(_workers, "default_workers", lambda n_jobs: 1)  # no more forks: figures_not_drawn sees all
@@ -488,7 +498,7 @@ def test_figures_the_process_did_not_write_are_drawn_here_and_their_error_raised
 
 
 @needs_fork
-def test_warnings_of_the_figure_process_are_raised_here(tmp_path, monkeypatch, figures_not_drawn):
+def test_warnings_of_the_figure_process_are_raised_here(tmp_path, monkeypatch, figures_not_drawn, no_warm_up):
     import warnings
 
     def warning_figure(ds):
@@ -502,7 +512,7 @@ def test_warnings_of_the_figure_process_are_raised_here(tmp_path, monkeypatch, f
 
 
 @needs_fork
-def test_leaving_stops_a_figure_process_that_is_still_drawing(tmp_path, monkeypatch):
+def test_leaving_stops_a_figure_process_that_is_still_drawing(tmp_path, monkeypatch, no_warm_up):
     """An interrupted run does not wait for its figures: leaving the context while a batch is
     being drawn (by the figure process and a worker it forked) ends both at once and reaps them."""
     import os
