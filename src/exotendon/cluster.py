@@ -205,14 +205,21 @@ def _create(path: Path, template: xr.Dataset, dim: str, block_size: int, fingerp
     ds[DONE] = xr.Variable((dim,), np.zeros(template.sizes[dim], dtype=bool),
                            {"long_name": "item finished (its result is written)", "units": "1"})
     ds.attrs[FINGERPRINT_ATTR] = fingerprint
-    chunks = {d: (block_size if d == dim else -1) for d in ds.dims}
+    # Zarr chunks: one block along ``dim``, whole along the other dims; given as an encoding
+    # of the NumPy variables, not by chunking them with dask: to_zarr of dask arrays computes
+    # on the process's default dask client, which in a cluster run is the cluster (its
+    # workers imported zarr and wrote the template; measured 2026-12-17). The index
+    # coordinates keep zarr's own chunks, as they did when the Dataset was dask-chunked.
+    encoding = {name: {"chunks": tuple(min(block_size, ds.sizes[d]) if d == dim else ds.sizes[d]
+                                       for d in var.dims)}
+                for name, var in ds.variables.items() if name not in ds.indexes and var.ndim}
     tmp = path.with_name(f".{path.name}.creating")
     if tmp.exists():
         shutil.rmtree(tmp)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         # Zarr format 2: its fixed-width text type (the error messages) is specified
-        ds.chunk(chunks).to_zarr(tmp, mode="w", consolidated=False, zarr_format=2)
+        ds.to_zarr(tmp, mode="w", consolidated=False, zarr_format=2, encoding=encoding)
     tmp.rename(path)  # a store exists only once it is complete
 
 
@@ -222,7 +229,9 @@ def read_store(path: str | Path) -> xr.Dataset:
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        ds = xr.open_zarr(Path(path), consolidated=False).load()
+        # chunks=None: NumPy-backed lazy arrays, read here (dask arrays would be read by the
+        # default dask client: in a cluster run, its workers)
+        ds = xr.open_zarr(Path(path), consolidated=False, chunks=None).load()
     for name in ds.variables:
         ds[name].encoding = {}
     return ds
