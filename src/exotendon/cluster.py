@@ -144,7 +144,10 @@ def _fork_server(preload: Sequence[str]) -> dict[str, str]:
     # the list of the first LocalCluster of the process is the fork server's (started once); a
     # module that fails to import there is skipped
     modules = [m for m in preload if m != "__main__" and all(part.isidentifier() for part in m.split("."))]
-    multiprocessing.get_context("forkserver").set_forkserver_preload(["distributed", *modules])
+    # dask.array too: every task returns an xarray.Dataset, and xarray imports dask.array (it is
+    # installed with distributed) at its first Variable: ~0.6 CPU-s in every worker, a restarted
+    # one too, instead of once here (measured 2026-12-17)
+    multiprocessing.get_context("forkserver").set_forkserver_preload(["distributed", "dask.array", *modules])
     return method
 
 
@@ -179,8 +182,12 @@ def open_client(settings: ClusterSettings, *, preload: Sequence[str] = ()) -> It
     # without the variable; measured 2026-12-16). Our workers keep the rest of the environment.
     environ = {k: v for k, v in dict(dask.config.get("distributed.nanny.pre-spawn-environ", {})).items()
                if k != "MALLOC_TRIM_THRESHOLD_"}
+    # The workers' statistical profiler samples every thread of the worker every 10 ms for the
+    # dashboard's profile page; no dashboard is started (dashboard_address=None) and nothing
+    # reads it, so it is off (the nannies pass the configuration of this block to the workers).
+    worker_config = {"distributed.nanny.pre-spawn-environ": environ, "distributed.worker.profile.enabled": False}
     with dask.config.set(_fork_server(preload)):  # while the cluster lives: a worker may be restarted
-        with warnings.catch_warnings(), dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+        with warnings.catch_warnings(), dask.config.set(worker_config):
             warnings.simplefilter("ignore")
             cluster = LocalCluster(n_workers=settings.local_workers(), threads_per_worker=settings.threads_per_worker,
                                    processes=True, dashboard_address=None, silence_logs=logging.ERROR)
