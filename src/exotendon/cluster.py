@@ -185,7 +185,12 @@ def open_client(settings: ClusterSettings, *, preload: Sequence[str] = ()) -> It
     # The workers' statistical profiler samples every thread of the worker every 10 ms for the
     # dashboard's profile page; no dashboard is started (dashboard_address=None) and nothing
     # reads it, so it is off (the nannies pass the configuration of this block to the workers).
-    worker_config = {"distributed.nanny.pre-spawn-environ": environ, "distributed.worker.profile.enabled": False}
+    # The event-loop health tick (default every 20 ms in the scheduler, each nanny and worker)
+    # only feeds the "event loop unresponsive for 3 s" warning, which a 1 s tick still gives;
+    # the system monitor's samples (default 500 ms) feed the dashboard's plots. Together about
+    # 0.04 CPU-s per second of an idle 2-worker cluster (measured 2026-12-17).
+    worker_config = {"distributed.nanny.pre-spawn-environ": environ, "distributed.worker.profile.enabled": False,
+                     "distributed.admin.tick.interval": "1s", "distributed.admin.system-monitor.interval": "2s"}
     with dask.config.set(_fork_server(preload)):  # while the cluster lives: a worker may be restarted
         with warnings.catch_warnings(), dask.config.set(worker_config):
             warnings.simplefilter("ignore")
