@@ -235,22 +235,31 @@ def _create(path: Path, template: xr.Dataset, dim: str, block_size: int, fingerp
     tmp.rename(path)  # a store exists only once it is complete
 
 
-def read_store(path: str | Path) -> xr.Dataset:
-    """The Dataset of a store, loaded into memory (the ``done`` flags included)."""
+def _open(path: str | Path) -> xr.Dataset:
+    """The store, lazily: a variable is read when its values are asked for."""
     import xarray as xr
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         # chunks=None: NumPy-backed lazy arrays, read here (dask arrays would be read by the
         # default dask client: in a cluster run, its workers)
-        ds = xr.open_zarr(Path(path), consolidated=False, chunks=None).load()
+        return xr.open_zarr(Path(path), consolidated=False, chunks=None)
+
+
+def read_store(path: str | Path) -> xr.Dataset:
+    """The Dataset of a store, loaded into memory (the ``done`` flags included)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ds = _open(path).load()
     for name in ds.variables:
         ds[name].encoding = {}
     return ds
 
 
 def _done(path: Path) -> np.ndarray:
-    return np.asarray(read_store(path)[DONE].values, dtype=bool)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return np.asarray(_open(path)[DONE].values, dtype=bool)  # the flags only
 
 
 def _write(path: Path, block: xr.Dataset, dim: str, region: slice) -> None:
@@ -320,7 +329,7 @@ def run_blocks(store: str | Path, template: xr.Dataset, items: Sequence[Any],
         raise ParameterError(f"block_size = {block_size}; expected >= 1")
     text = _fingerprint_text(fingerprint)
     if path.exists():
-        found = read_store(path).attrs.get(FINGERPRINT_ATTR)
+        found = _open(path).attrs.get(FINGERPRINT_ATTR)  # the attrs only
         if found != text:
             raise StoreMismatchError(f"{path}: a store of another run (other settings or sample); "
                                      "expected the store of this run, or a new path")
