@@ -144,7 +144,10 @@ def _fork_server(preload: Sequence[str]) -> dict[str, str]:
     # the list of the first LocalCluster of the process is the fork server's (started once); a
     # module that fails to import there is skipped
     modules = [m for m in preload if m != "__main__" and all(part.isidentifier() for part in m.split("."))]
-    multiprocessing.get_context("forkserver").set_forkserver_preload(["distributed", *modules])
+    # dask.array too: every task returns an xarray.Dataset, and xarray imports dask.array (it is
+    # installed with distributed) at its first Variable: ~0.6 CPU-s in every worker, a restarted
+    # one too, instead of once here (measured 2026-12-17)
+    multiprocessing.get_context("forkserver").set_forkserver_preload(["distributed", "dask.array", *modules])
     return method
 
 
@@ -179,8 +182,17 @@ def open_client(settings: ClusterSettings, *, preload: Sequence[str] = ()) -> It
     # without the variable; measured 2026-12-16). Our workers keep the rest of the environment.
     environ = {k: v for k, v in dict(dask.config.get("distributed.nanny.pre-spawn-environ", {})).items()
                if k != "MALLOC_TRIM_THRESHOLD_"}
+    # The workers' statistical profiler samples every thread of the worker every 10 ms for the
+    # dashboard's profile page; no dashboard is started (dashboard_address=None) and nothing
+    # reads it, so it is off (the nannies pass the configuration of this block to the workers).
+    # The event-loop health tick (default every 20 ms in the scheduler, each nanny and worker)
+    # only feeds the "event loop unresponsive for 3 s" warning, which a 1 s tick still gives;
+    # the system monitor's samples (default 500 ms) feed the dashboard's plots. Together about
+    # 0.04 CPU-s per second of an idle 2-worker cluster (measured 2026-12-17).
+    worker_config = {"distributed.nanny.pre-spawn-environ": environ, "distributed.worker.profile.enabled": False,
+                     "distributed.admin.tick.interval": "1s", "distributed.admin.system-monitor.interval": "2s"}
     with dask.config.set(_fork_server(preload)):  # while the cluster lives: a worker may be restarted
-        with warnings.catch_warnings(), dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+        with warnings.catch_warnings(), dask.config.set(worker_config):
             warnings.simplefilter("ignore")
             cluster = LocalCluster(n_workers=settings.local_workers(), threads_per_worker=settings.threads_per_worker,
                                    processes=True, dashboard_address=None, silence_logs=logging.ERROR)
@@ -205,31 +217,49 @@ def _create(path: Path, template: xr.Dataset, dim: str, block_size: int, fingerp
     ds[DONE] = xr.Variable((dim,), np.zeros(template.sizes[dim], dtype=bool),
                            {"long_name": "item finished (its result is written)", "units": "1"})
     ds.attrs[FINGERPRINT_ATTR] = fingerprint
-    chunks = {d: (block_size if d == dim else -1) for d in ds.dims}
+    # Zarr chunks: one block along ``dim``, whole along the other dims; given as an encoding
+    # of the NumPy variables, not by chunking them with dask: to_zarr of dask arrays computes
+    # on the process's default dask client, which in a cluster run is the cluster (its
+    # workers imported zarr and wrote the template; measured 2026-12-17). The index
+    # coordinates keep zarr's own chunks, as they did when the Dataset was dask-chunked.
+    encoding = {name: {"chunks": tuple(min(block_size, ds.sizes[d]) if d == dim else ds.sizes[d]
+                                       for d in var.dims)}
+                for name, var in ds.variables.items() if name not in ds.indexes and var.ndim}
     tmp = path.with_name(f".{path.name}.creating")
     if tmp.exists():
         shutil.rmtree(tmp)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         # Zarr format 2: its fixed-width text type (the error messages) is specified
-        ds.chunk(chunks).to_zarr(tmp, mode="w", consolidated=False, zarr_format=2)
+        ds.to_zarr(tmp, mode="w", consolidated=False, zarr_format=2, encoding=encoding)
     tmp.rename(path)  # a store exists only once it is complete
 
 
-def read_store(path: str | Path) -> xr.Dataset:
-    """The Dataset of a store, loaded into memory (the ``done`` flags included)."""
+def _open(path: str | Path) -> xr.Dataset:
+    """The store, lazily: a variable is read when its values are asked for."""
     import xarray as xr
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        ds = xr.open_zarr(Path(path), consolidated=False).load()
+        # chunks=None: NumPy-backed lazy arrays, read here (dask arrays would be read by the
+        # default dask client: in a cluster run, its workers)
+        return xr.open_zarr(Path(path), consolidated=False, chunks=None)
+
+
+def read_store(path: str | Path) -> xr.Dataset:
+    """The Dataset of a store, loaded into memory (the ``done`` flags included)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ds = _open(path).load()
     for name in ds.variables:
         ds[name].encoding = {}
     return ds
 
 
 def _done(path: Path) -> np.ndarray:
-    return np.asarray(read_store(path)[DONE].values, dtype=bool)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return np.asarray(_open(path)[DONE].values, dtype=bool)  # the flags only
 
 
 def _write(path: Path, block: xr.Dataset, dim: str, region: slice) -> None:
@@ -299,7 +329,7 @@ def run_blocks(store: str | Path, template: xr.Dataset, items: Sequence[Any],
         raise ParameterError(f"block_size = {block_size}; expected >= 1")
     text = _fingerprint_text(fingerprint)
     if path.exists():
-        found = read_store(path).attrs.get(FINGERPRINT_ATTR)
+        found = _open(path).attrs.get(FINGERPRINT_ATTR)  # the attrs only
         if found != text:
             raise StoreMismatchError(f"{path}: a store of another run (other settings or sample); "
                                      "expected the store of this run, or a new path")
