@@ -65,6 +65,23 @@ def pytest_configure(config: pytest.Config) -> None:
         gc.set_threshold(*GC_THRESHOLDS)
 
 
+@pytest.hookimpl(trylast=True)
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """After the last test: ``gc.freeze()``, so that the full collections that follow in this
+    process walk only what is allocated from here on.
+
+    Two follow: pytest's unraisable-exception check collects twice at exit (~0.5–0.9 CPU-s in
+    an xdist worker, whose ~0.5–0.9 million objects each walk visits), then the interpreter's
+    own at its end; they run after the last test, while the other worker and the controller
+    wait. What is lost: the finalizer of a reference cycle that is garbage when the session ends
+    (made by a worker's last tests and not collected yet) does not run, so an exception it would
+    raise is not reported as pytest's end-of-run warning. An exception raised while a test
+    runs is reported as before (pytest's hook records it whenever the finalizer runs)."""
+    import gc
+
+    gc.freeze()
+
+
 
 def _tiny_png() -> bytes:
     """A valid 1 × 1 grey PNG."""
