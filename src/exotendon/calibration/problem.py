@@ -32,13 +32,13 @@ from ..activation import periodic_shift, test_activations
 from ..curves import get_curve_set
 from ..emg import (EMD_DEFAULT, EMD_MAX, EMD_MIN, SHAPE_FACTOR_MAX, SHAPE_FACTOR_MIN, EmgSettings,
                    crosstalk_report, delay_envelopes, first_order_dynamics, process_envelopes,
-                   shape_factor_map, spectral_delay)
+                   shape_factor_map, spectral_delay, spectral_delay_from_spectrum)
 from ..errors import ExotendonError, ParameterError
 from ..anatomical_model import anatomical_model
 from ..geometry import HipGeometry, PathGeometry
 from .kernel import (FixedInputs, box_scales, delayed_activation, differential_evolution, forward_fixed,
                      lever_arm_paths, objective_constants, pattern_search, rigid_forces, scaled_activation)
-from .rows import MuscleRows, spectral_rows
+from .rows import MuscleRows
 from .no_emg import has_emg, hybrid_test_activations, so_test_activations
 from .objective import W_EFFORT, W_EMG, W_KNEE, W_REG, regularization
 from .settings import (
@@ -353,9 +353,9 @@ def step_h_activation(problem: Problem, delay: np.ndarray, gain: np.ndarray,
         if problem.fixed is not None and shape is not None:  # the stored spectrum (kernel.py)
             return scaled_activation(offset, gain, delayed_activation(problem.fixed, problem.emg.shape[-1], delay, shape))
         # a Fourier phase shift: smooth in d (linear interpolation has a kink at every sample);
-        # from the stored spectrum (rows.spectral_rows, the same bits), already clipped to [0, 1]
+        # from the stored spectrum (the same bits as spectral_delay), already clipped to [0, 1]
         d, spectrum = np.asarray(delay, float), problem.constants["spectrum"]
-        e = (spectral_rows(spectrum, problem.emg.shape[-1], d, float(problem.gait.stride_time))
+        e = (spectral_delay_from_spectrum(spectrum, problem.emg.shape[-1], d, float(problem.gait.stride_time))
              if spectrum is not None and d.shape == offset.shape and np.all(np.isfinite(d))
              else spectral_delay(problem.emg, d, float(problem.gait.stride_time)))
         e = e if shape is None else shape_factor_map(e, np.asarray(shape, float)[..., None])

@@ -25,10 +25,10 @@ from typing import Any
 
 import numpy as np
 
-from ..emg import shape_factor_map
+from ..emg import shape_factor_map, spectral_delay_from_spectrum
 from .kernel import delayed_activation, forward_fixed, lever_arm_paths, rigid_forces, scaled_activation
 
-__all__ = ["MuscleRows", "ROW_UNKNOWNS", "spectral_rows"]
+__all__ = ["MuscleRows", "ROW_UNKNOWNS"]
 
 #: The per-muscle unknowns of :func:`exotendon.calibration.problem.unpack` that a muscle's row
 #: of the forward model reads (each (P, M)); a lever-arm geometry's rows also read their β⁰.
@@ -36,17 +36,6 @@ ROW_UNKNOWNS = ("scale", "delay", "gain", "offset", "shape", "strength", "l0_fac
 #: The per-member arrays of a lever-arm geometry's forward model that the rows hold beside the forces.
 PATH_KEYS = ("hip_arm", "knee_arm", "mtu_length", "mtu_velocity")
 _ARRAY_FIELDS = ("optimal_fiber_length", "tendon_slack_length", "max_isometric_force", "max_fiber_velocity")
-
-
-def spectral_rows(spectrum: np.ndarray, n: int, delay: np.ndarray, cycle_time_s: float) -> np.ndarray:
-    """:func:`exotendon.emg.spectral_delay` from the envelopes' spectrum ``spectrum`` (M, K) =
-    ``rfft(e)`` (computed once): its operations in its order, the same bits, (..., M, n)."""
-    k = np.arange(spectrum.shape[-1])
-    phase = -2j * np.pi * k * (np.asarray(delay, dtype=float) / cycle_time_s)[..., None]
-    np.exp(phase, out=phase)
-    np.multiply(spectrum, phase, out=phase)
-    out = np.fft.irfft(phase, n=n, axis=-1)
-    return np.clip(out, 0.0, 1.0, out=out)
 
 
 class MuscleRows:
@@ -113,7 +102,7 @@ class MuscleRows:
     @staticmethod
     def _envelope(problem: Any, spectrum: np.ndarray, delay: np.ndarray, shape: np.ndarray) -> np.ndarray:
         """The delayed, shape-mapped activation e of step_h_activation without the fixed inputs."""
-        e = spectral_rows(spectrum, problem.emg.shape[-1], delay, float(problem.gait.stride_time))  # clipped
+        e = spectral_delay_from_spectrum(spectrum, problem.emg.shape[-1], delay, float(problem.gait.stride_time))
         return shape_factor_map(e, np.asarray(shape, float)[..., None])
 
     def _subset(self, problem: Any, i: np.ndarray) -> SimpleNamespace:

@@ -13,7 +13,8 @@ import numpy as np
 from ..errors import GaitDataError, ParameterError
 from .settings import BASELINES, NORMALIZATIONS, SHAPE_FACTOR_MAX, SHAPE_FACTOR_MIN, UNIT_TOL
 
-__all__ = ["as_envelopes", "remove_baseline", "normalize", "delay_envelopes", "spectral_delay", "recursive_coefficients",
+__all__ = ["as_envelopes", "remove_baseline", "normalize", "delay_envelopes", "spectral_delay",
+           "spectral_delay_from_spectrum", "recursive_coefficients",
            "recursive_filter", "first_order_dynamics", "shape_factor_map", "shape_factor_derivative"]
 
 
@@ -178,12 +179,41 @@ def spectral_delay(envelopes: Any, delay: Any, cycle_time_s: float) -> np.ndarra
     if not np.all(np.isfinite(d)):
         raise ParameterError(f"delay = {d.tolist()} s; expected finite delays")
     d = np.broadcast_to(d, d.shape[:-1] + (m,)) if d.ndim else np.full(m, float(d))
-    k = np.arange(n // 2 + 1)
+    return spectral_delay_from_spectrum(np.fft.rfft(e, axis=-1), n, d, cycle_time_s)
+
+
+def spectral_delay_from_spectrum(spectrum: np.ndarray, n: int, delay: np.ndarray, cycle_time_s: float) -> np.ndarray:
+    """:func:`spectral_delay` of envelopes given by their spectrum, for many delays of the same envelopes.
+
+    Parameters
+    ----------
+    spectrum : ndarray, shape (M, n // 2 + 1)
+        ``numpy.fft.rfft(e, axis=-1)`` of the periodic envelopes e (M, n), computed once.
+    n : int
+        Samples per cycle.
+    delay : ndarray, shape (M,) or (..., M)
+        Delay per muscle [s], finite (not checked here; :func:`spectral_delay` checks).
+    cycle_time_s : float
+        Stride time [s].
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., M, n), clipped to [0, 1]
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> e = 0.5 + 0.5 * np.sin(2 * np.pi * np.arange(8) / 8)
+    >>> out = spectral_delay_from_spectrum(np.fft.rfft(e[None]), 8, np.array([0.25]), 1.0)
+    >>> bool(np.array_equal(out, spectral_delay(e[None], 0.25, 1.0)))
+    True
+    """
+    k = np.arange(spectrum.shape[-1])
     # the phase factors, their product with the spectrum and the clip in place (the operations
     # and operand order of the expressions: the same bits without two (..., M, K) temporaries)
-    phase = -2j * np.pi * k * (d / cycle_time_s)[..., None]  # (..., M, K)
+    phase = -2j * np.pi * k * (np.asarray(delay, dtype=float) / cycle_time_s)[..., None]  # (..., M, K)
     np.exp(phase, out=phase)
-    np.multiply(np.fft.rfft(e, axis=-1), phase, out=phase)
+    np.multiply(spectrum, phase, out=phase)
     out = np.fft.irfft(phase, n=n, axis=-1)
     return np.clip(out, 0.0, 1.0, out=out)
 
