@@ -26,8 +26,8 @@ class LazyNames:
     package : str
         The package's ``__name__``.
     table : mapping of str to str
-        Public name → the (relative) submodule that defines it, e.g. ``{"PopulationSettings":
-        ".settings"}``.
+        Public name → the (relative, or absolute) module that defines it, e.g.
+        ``{"PopulationSettings": ".settings"}``.
 
     Examples
     --------

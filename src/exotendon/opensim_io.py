@@ -7,18 +7,10 @@ Importing this module does not import OpenSim.
 
 from __future__ import annotations
 
-from typing import Any
-
-from . import opensim as _package
+from ._lazy import LazyNames
 from .opensim import __all__  # noqa: F401
 
-
-def __getattr__(name: str) -> Any:
-    """The package's public ``name`` (imported on first use, as there: PEP 562)."""
-    if name not in __all__:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(_package, name)
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})
+# every public name from the package, on first use (which itself imports it lazily: PEP 562)
+_LAZY = LazyNames(__name__, {name: "exotendon.opensim" for name in __all__})
+__getattr__ = _LAZY.getattr
+__dir__ = _LAZY.dir
